@@ -1,0 +1,1 @@
+"""railslip: wheel-slip brake control of railway vehicles."""

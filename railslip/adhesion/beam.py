@@ -1,0 +1,98 @@
+"""Static beam (brush) adhesion model, eqs. (5)-(10) of Kim et al. (2011).
+
+The contact footprint is a row of elastic beams (bristles) under a parabolic
+pressure, eq. (5). Beams at the leading edge stick and deflect with the creep,
+``f_x = C_x lambda w x`` (6); past ``l_h`` (8) they slide at the dynamic friction
+``mu_d p`` (6, 7). Integrating (6) over the footprint gives (10); with
+``q = l_h / l`` it reads::
+
+    F_a = K_x lambda q^2 + mu_d N (1 - 3 q^2 + 2 q^3)   for lambda < lambda_s
+    F_a = mu_d N                                       for lambda >= lambda_s
+
+with ``lambda_s = 3 mu_max N / K_x`` (full sliding) and ``K_x = C_x w l^2 / 2`` (9).
+Only ``K_x``, ``mu_max`` and the decay ``a`` of (7) matter.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numba import kernel
+from ..slip import MIN_SPEED
+from .base import AdhesionModel, register
+
+BEAM = 0
+
+
+@kernel
+def beam_mu_and_slope(p, slip_ratio, speed, normal_force, rail_level):
+    """Adhesion coefficient of eq. (10) and its derivative with respect to slip ratio.
+
+    ``p = [mu_max, traveling_stiffness K_x [N], decay a [s/m]]``. The rail level
+    scales the friction limit ``mu_max`` (not the elastic stiffness ``K_x``).
+    """
+    mu_max = p[0] * rail_level
+    stiffness = p[1]
+    decay = p[2]
+    sign = 1.0 if slip_ratio >= 0.0 else -1.0
+    lam = abs(slip_ratio)
+    # (7): dynamic friction falls exponentially with the slip velocity lambda v.
+    mu_d = mu_max * np.exp(-decay * lam * speed)
+    dmu_d = -decay * speed * mu_d
+    if mu_max <= 0.0 or normal_force <= 0.0:
+        return 0.0, 0.0
+    lam_s = 3.0 * mu_max * normal_force / stiffness  # (8) with l_h = 0
+    if lam >= lam_s:
+        return sign * mu_d, dmu_d
+    k = stiffness / normal_force
+    q = 1.0 - lam / lam_s  # (8): q = l_h / l
+    sliding_share = 1.0 - 3.0 * q * q + 2.0 * q * q * q
+    mu = k * lam * q * q + mu_d * sliding_share  # (10)
+    dq = -1.0 / lam_s
+    dmu = (k * q * q + 2.0 * k * lam * q * dq + dmu_d * sliding_share
+           + mu_d * (-6.0 * q + 6.0 * q * q) * dq)
+    return sign * mu, dmu
+
+
+@kernel
+def beam_step(p, slip_velocity, speed, normal_force, rail_level):
+    """Adhesion coefficient and d mu / d slip_velocity [s/m] for the stateless beam."""
+    lam_speed = speed if speed > MIN_SPEED else MIN_SPEED
+    mu, dmu_dlam = beam_mu_and_slope(p, slip_velocity / lam_speed, speed, normal_force,
+                                     rail_level)
+    return mu, dmu_dlam / lam_speed
+
+
+@register("beam")
+@dataclass(frozen=True)
+class BeamModel(AdhesionModel):
+    """Static beam (brush) model, eqs. (5)-(10).
+
+    Parameters
+    ----------
+    mu_max : float
+        Maximum adhesion coefficient mu_max [-] on the reference (dry) rail.
+    traveling_stiffness : float
+        Traveling (longitudinal) stiffness K_x = C_x w l^2 / 2 of eq. (9) [N per unit slip].
+    decay : float
+        Decay a of the dynamic friction, eq. (7), mu_d = mu_max exp(-a lambda v) [s/m].
+        The paper gives ``a`` in h/km with ``lambda v`` in km/h: ``a_SI = 3.6 a``.
+    """
+
+    mu_max: float = 0.261
+    traveling_stiffness: float = 1.0805e5
+    decay: float = 0.018
+
+    kind = BEAM
+    dynamic = False
+
+    def __post_init__(self):
+        self._check_positive("mu_max", self.mu_max)
+        self._check_positive("traveling_stiffness", self.traveling_stiffness)
+        self._check_nonnegative("decay", self.decay)
+
+    def parameters(self):
+        return np.array([self.mu_max, self.traveling_stiffness, self.decay], dtype=float)
+
+    def full_sliding_slip(self, normal_force, rail_level=1.0):
+        """Slip ratio lambda_s = 3 mu_max N / K_x at which the whole footprint slides [-]."""
+        return 3.0 * self.mu_max * rail_level * normal_force / self.traveling_stiffness

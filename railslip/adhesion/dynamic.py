@@ -1,0 +1,71 @@
+"""Shared mathematics of the LuGre family: Dahl, LuGre and the paper's bristle model.
+
+All three are one first-order state equation in the mean bristle deflection z [m]
+(eqs. 11, 13, 16, 22), written normalised by the normal force (mu = F_a / N)::
+
+    dz/dt = sigma - sigma0 |sigma| z / g(sigma) - kappa |r w| z
+    mu    = sigma0 z + sigma1 dz/dt + sigma2 sigma
+
+``g`` is the friction level: Coulomb ``mu_c`` for Dahl (11), the Stribeck curve for
+LuGre (14, 17), ``1 / h(sigma)`` with ``h = beta + gamma |sigma|`` for the bristle
+model (22-24). ``kappa |r w| z`` is the rolling-contact renewal term of the
+rolling-tyre LuGre model of Canudas de Wit and Tsiotras (1999); ``kappa = 0``
+gives the paper's equations as printed (see docs/reconstruction.md, R4).
+
+With ``sigma`` and ``r w`` frozen over a step the equation is linear in ``z`` with
+rate ``A = sigma0 |sigma| / g + kappa |r w|``, so the update is exact::
+
+    z(t + dt) = z_ss + (z - z_ss) exp(-A dt),   z_ss = sigma / A
+
+which stays stable for any stiffness at any step size.
+"""
+import numpy as np
+
+from .._numba import kernel
+
+# Layout of the parameter array shared by the family.
+STIFFNESS, RENEWAL, DAMPING, VISCOUS = 0, 1, 2, 3
+FIRST_LEVEL_PARAMETER = 4
+
+
+@kernel
+def relaxation_rate(p, level, slip_velocity, wheel_linear_speed):
+    """Rate A [1/s] of the linear z-equation at frozen sigma and r w."""
+    return p[STIFFNESS] * abs(slip_velocity) / level + p[RENEWAL] * abs(wheel_linear_speed)
+
+
+@kernel
+def family_steady(p, level, slip_velocity, wheel_linear_speed):
+    """Closed-form steady state: mu = sigma0 sigma / A + sigma2 sigma."""
+    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed)
+    if rate <= 0.0:
+        return 0.0
+    return p[STIFFNESS] * slip_velocity / rate + p[VISCOUS] * slip_velocity
+
+
+@kernel
+def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt):
+    """Exact update of z over ``dt`` with frozen inputs.
+
+    Returns
+    -------
+    (z_new, mu_new, dmu_dsigma, dz_dsigma)
+        The deflection after the step [m], the coefficient it gives [-], and the
+        sensitivities of both to the slip velocity held over the step [s/m], [s]
+        (the latter with the rate A held fixed; used by the plant's implicit
+        coupling, where only their order of magnitude matters).
+    """
+    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed)
+    x = rate * dt
+    if x < 1e-9:
+        decay = 1.0 - x
+        gain = dt  # (1 - exp(-A dt)) / A -> dt
+    else:
+        decay = np.exp(-x)
+        gain = (1.0 - decay) / rate
+    # z_ss + (z - z_ss) e^{-A dt} written without dividing by A.
+    z_new = z * decay + slip_velocity * gain
+    dz_dt = slip_velocity - rate * z_new
+    mu = p[STIFFNESS] * z_new + p[DAMPING] * dz_dt + p[VISCOUS] * slip_velocity
+    dmu = p[STIFFNESS] * gain + p[DAMPING] * decay + p[VISCOUS]
+    return z_new, mu, dmu, gain

@@ -1,0 +1,87 @@
+"""LuGre model, eqs. (13)-(18), normalised by the normal force (tyre form, eqs. 16-18).
+
+``dz/dt = sigma - sigma0 |sigma| z / g(sigma) - kappa |r w| z`` with the Stribeck
+level ``g = mu_c + (mu_s - mu_c) exp(-|sigma / v_s|^delta)`` (``delta = 2`` is the
+standard LuGre, eq. 14; ``delta = 1/2`` the tyre form, eq. 17) and
+``mu = sigma0 z + sigma1 dz/dt + sigma2 sigma`` (15, 18). ``kappa`` is the rolling
+renewal of Canudas de Wit and Tsiotras (1999).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numba import kernel
+from .base import AdhesionModel, register
+from .dynamic import FIRST_LEVEL_PARAMETER
+
+LUGRE = 3
+
+
+@kernel
+def lugre_level(p, abs_slip_velocity, rail_level):
+    """Stribeck friction level g(sigma) of eqs. (14)/(17), scaled by the rail."""
+    mu_c = p[FIRST_LEVEL_PARAMETER]
+    mu_s = p[FIRST_LEVEL_PARAMETER + 1]
+    v_s = p[FIRST_LEVEL_PARAMETER + 2]
+    delta = p[FIRST_LEVEL_PARAMETER + 3]
+    return rail_level * (mu_c + (mu_s - mu_c) * np.exp(-(abs_slip_velocity / v_s) ** delta))
+
+
+@register("lugre")
+@dataclass(frozen=True)
+class LuGreModel(AdhesionModel):
+    """LuGre friction model in the normalised tyre form, eqs. (16)-(18).
+
+    Parameters
+    ----------
+    stiffness : float
+        sigma0' = alpha / N [1/m].
+    damping : float
+        sigma1' = alpha_1 / N, bristle damping [s/m].
+    viscous : float
+        sigma2' = alpha_2 / N, viscous coefficient [s/m].
+    coulomb, static : float
+        mu_c and mu_s [-].
+    stribeck_velocity : float
+        v_s [m/s].
+    stribeck_exponent : float
+        delta: 2 for eq. (14), 0.5 for eq. (17).
+    renewal : float
+        Rolling-contact renewal kappa [1/m].
+    """
+
+    stiffness: float = 1.19e3
+    damping: float = 0.0
+    viscous: float = 0.0
+    coulomb: float = 0.16
+    static: float = 0.30
+    stribeck_velocity: float = 6.0
+    stribeck_exponent: float = 0.5
+    renewal: float = 100.0
+
+    kind = LUGRE
+    dynamic = True
+
+    def __post_init__(self):
+        self._check_positive("stiffness", self.stiffness)
+        self._check_nonnegative("damping", self.damping)
+        self._check_nonnegative("viscous", self.viscous)
+        self._check_positive("coulomb", self.coulomb)
+        self._check_positive("static", self.static)
+        self._check_positive("stribeck_velocity", self.stribeck_velocity)
+        self._check_positive("stribeck_exponent", self.stribeck_exponent)
+        self._check_nonnegative("renewal", self.renewal)
+
+    def parameters(self):
+        return np.array([self.stiffness, self.renewal, self.damping, self.viscous,
+                         self.coulomb, self.static, self.stribeck_velocity,
+                         self.stribeck_exponent], dtype=float)
+
+    def closed_form_steady_state(self, slip_velocity, wheel_linear_speed, rail_level=1.0):
+        """Closed-form steady state [-]: sigma0 sigma g / (sigma0 |sigma| + kappa |r w| g) + sigma2 sigma."""
+        s = np.asarray(slip_velocity, float)
+        g = rail_level * (self.coulomb + (self.static - self.coulomb)
+                          * np.exp(-(np.abs(s) / self.stribeck_velocity) ** self.stribeck_exponent))
+        den = self.stiffness * np.abs(s) + self.renewal * np.abs(wheel_linear_speed) * g
+        core = np.divide(self.stiffness * s * g, den, out=np.zeros_like(s * den), where=den > 0)
+        return core + self.viscous * s

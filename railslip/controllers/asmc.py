@@ -1,0 +1,126 @@
+"""Adaptive sliding-mode wheel-slip controller, eqs. (33)-(49).
+
+Sliding surface (33): ``s = e + rho integral(e) dt`` with ``e = sigma_d - sigma``.
+From (3)-(4), (35)::
+
+    ds/dt = dsigma_d/dt + (1/(r M) + r/J) T_a + F_r/M - (r B/J) w - (r/J) T_b
+            - (r/J) T_d + rho e
+
+With nominal ``M_n``, ``B_n`` and the perturbation ``psi = theta^T phi`` (44),
+``theta = [1/M - 1/M_n, B_p]``, ``phi = [T_a / r, -r w / J]``, the control (45) is::
+
+    T_b = (J/r) [ lambda_d dv_hat/dt + (1/(r M_n) + r/J) T_a_hat - (r B_n/J) w
+                  + theta_hat^T phi + rho e + D s + K sat(s / phi_b) ]
+
+(equivalent control (36) plus the reaching law ``ds/dt = -D s - K sgn(s)`` (39)
+of Gao and Hung, with an optional boundary layer ``phi_b``; ``phi_b = 0`` is the
+pure sign). The adaptation (49), ``dtheta_hat/dt = Gamma s phi`` with a gain per
+component, makes ``V = s^2/2 + theta_tilde^T Gamma^-1 theta_tilde / 2`` (46) decrease,
+``dV/dt = -D s^2 - K s sat(s/phi_b) <= 0`` (48), on the nominal plant.
+``T_a_hat`` comes from the controller's own adhesion model driven by the measured
+slip velocity (eqs. 20, 22 for the bristle design).
+"""
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .._numba import kernel
+from ..adhesion.kernels import adhesion_step
+from .base import Controller, register
+
+ASMC = 1
+
+# layout of the state array
+INTEGRAL, MODEL_STATE, THETA_MASS, THETA_VISCOUS = 0, 1, 2, 3
+
+
+@kernel
+def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, slip_ref,
+              rail_level):
+    """One ASMC sample. Returns ``(command, s, adhesion_torque_estimate)``."""
+    reach_d, reach_k, rho, layer = p[0], p[1], p[2], p[3]
+    gain_mass, gain_viscous = p[4], p[5]
+    mass_n, viscous_n, normal_n, radius, inertia = p[6], p[7], p[8], p[9], p[10]
+    wheel_linear = radius * wheel_speed
+    sigma = speed - wheel_linear
+    error = slip_ref * speed - sigma
+    integral = state[INTEGRAL] + error * dt
+    s = error + rho * integral  # (33)
+    z_new, mu, _, _ = adhesion_step(adh_kind, adh_p, state[MODEL_STATE], sigma, wheel_linear,
+                                    speed, normal_n, rail_level, dt)
+    torque_a = radius * normal_n * mu  # T_a = r F_a, F_a from the design model (20)
+    phi_mass = torque_a / radius
+    phi_viscous = -wheel_linear / inertia
+    if layer > 0.0:
+        switching = s / layer
+        if switching > 1.0:
+            switching = 1.0
+        elif switching < -1.0:
+            switching = -1.0
+    else:
+        switching = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+    bracket = (slip_ref * acceleration
+               + (1.0 / (radius * mass_n) + radius / inertia) * torque_a
+               - radius * viscous_n / inertia * wheel_speed
+               + state[THETA_MASS] * phi_mass + state[THETA_VISCOUS] * phi_viscous
+               + rho * error + reach_d * s + reach_k * switching)  # (45)
+    command = inertia / radius * bracket
+    state[THETA_MASS] += dt * gain_mass * s * phi_mass  # (49)
+    state[THETA_VISCOUS] += dt * gain_viscous * s * phi_viscous
+    state[INTEGRAL] = integral
+    state[MODEL_STATE] = z_new
+    return command, s, torque_a
+
+
+@register("asmc")
+@dataclass(frozen=True)
+class ASMController(Controller):
+    """Adaptive sliding-mode controller, eqs. (33)-(49).
+
+    Parameters
+    ----------
+    reaching_d : float
+        D of the reaching law (39) [1/s] (paper, Table 4: 1.62).
+    reaching_k : float
+        K of the reaching law (39) [m/s^2] (reconstructed, docs/reconstruction.md).
+    rho : float
+        Integral weight of the sliding surface (33) [1/s] (paper, Table 4: 1.65).
+    boundary_layer : float
+        Width phi_b of sat(s/phi_b) [m/s]; 0 = sgn(s) as in (39).
+    adaptation_mass : float
+        Adaptive gain for theta_1 = 1/M - 1/M_n [1/(kg^2 m)]... see docs (units per law 49).
+    adaptation_viscous : float
+        Adaptive gain for theta_2 = B_p.
+    nominal_mass, nominal_viscous, nominal_normal_force : float, optional
+        M_n [kg], B_n [N m s], N_n [N]; default: the scenario's initial values.
+    """
+
+    reaching_d: float = 1.62
+    reaching_k: float = 0.3
+    rho: float = 1.65
+    boundary_layer: float = 0.1
+    adaptation_mass: float = 1e-6
+    adaptation_viscous: float = 0.2
+    nominal_mass: Optional[float] = None
+    nominal_viscous: Optional[float] = None
+    nominal_normal_force: Optional[float] = None
+
+    kind = ASMC
+
+    def __post_init__(self):
+        super().__post_init__()
+        for name in ("reaching_d", "reaching_k", "rho", "boundary_layer", "adaptation_mass",
+                     "adaptation_viscous"):
+            self._check(name, getattr(self, name))
+        for name in ("nominal_mass", "nominal_normal_force"):
+            if getattr(self, name) is not None:
+                self._check(name, getattr(self, name), strict=True)
+
+    def parameters(self, vehicle, normal_force):
+        mass_n = vehicle.mass if self.nominal_mass is None else self.nominal_mass
+        visc_n = vehicle.viscous_friction if self.nominal_viscous is None else self.nominal_viscous
+        normal_n = normal_force if self.nominal_normal_force is None else self.nominal_normal_force
+        return np.array([self.reaching_d, self.reaching_k, self.rho, self.boundary_layer,
+                         self.adaptation_mass, self.adaptation_viscous, mass_n, visc_n,
+                         normal_n, vehicle.wheel_radius, vehicle.wheel_inertia], dtype=float)

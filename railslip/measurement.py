@@ -1,0 +1,49 @@
+"""What the controller sees: measured speeds and a filtered acceleration (Sec. 6).
+
+The vehicle speed ``v`` and wheel speed ``w`` are measured directly (optional
+white sensor noise, held at the control sample). The vehicle acceleration is
+estimated from the measured speed through ``G_f(s) = s / (tau_f s + 1)``,
+discretised exactly for a speed held over a step. ``tau_f = 0`` passes the true
+acceleration through (an ideal sensor, used for the nominal-plant checks).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._numba import kernel
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """Measurement chain of the controller.
+
+    Parameters
+    ----------
+    acceleration_time_constant : float
+        tau_f of ``s / (tau_f s + 1)`` [s] (reconstructed: 0.05 s); 0 = ideal.
+    speed_noise : float
+        Standard deviation of the vehicle-speed sensor noise [m/s] (default 0).
+    wheel_speed_noise : float
+        Standard deviation of the wheel-speed sensor noise [rad/s] (default 0).
+    """
+
+    acceleration_time_constant: float = 0.05
+    speed_noise: float = 0.0
+    wheel_speed_noise: float = 0.0
+
+    def __post_init__(self):
+        for field in ("acceleration_time_constant", "speed_noise", "wheel_speed_noise"):
+            value = getattr(self, field)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"sensors.{field} must be >= 0, got {value!r}")
+
+
+@kernel
+def acceleration_filter(state, measured_speed, tau, dt):
+    """Advance ``s/(tau s + 1)`` by one step; return the acceleration estimate [m/s^2].
+
+    ``state[0]`` is the low-passed speed; the output is ``(v - v_lp) / tau``.
+    """
+    out = (measured_speed - state[0]) / tau
+    state[0] += -np.expm1(-dt / tau) * (measured_speed - state[0])
+    return out

@@ -1,0 +1,73 @@
+"""Values of Kim, Park, Choi and Yamazaki (2011), published and reconstructed.
+
+Every number here carries its provenance in a comment: *paper* (printed in the
+paper), *derived* (computed from paper values and physics), *calibrated* (set
+from one published result, PI-beam's braking distance and time), or
+*reconstructed* (a lost value chosen on physical grounds). The reasoning for
+each is in docs/reconstruction.md (tags R1, R2, ... refer to its sections).
+"""
+from .adhesion import BeamModel, BristleModel
+from .units import kmh_to_ms
+
+# ----------------------------------------------------------- Table 5 (paper)
+TABLE5 = {
+    ("pi", "beam"): {"braking_distance_m": 700.0, "braking_time_s": 59.5},
+    ("pi", "bristle"): {"braking_distance_m": 682.0, "braking_time_s": 58.9},
+    ("asmc", "beam"): {"braking_distance_m": 607.0, "braking_time_s": 55.3},
+    ("asmc", "bristle"): {"braking_distance_m": 581.0, "braking_time_s": 50.7},
+}
+"""Published braking distance and time to 5 km/h (Table 5 / Sec. 7 text)."""
+
+CASES = (("pi", "beam"), ("pi", "bristle"), ("asmc", "beam"), ("asmc", "bristle"))
+
+# ----------------------------------------------------------- test rig (Sec. 5)
+WHEEL_LOAD = 34.5e3            # paper, Table 1/2 [N]
+WHEEL_RADIUS = 0.43            # paper, Table 2 [m]
+WHEEL_INERTIA = 60.0           # reconstructed, R2 [kg m^2]
+RIG_SPEEDS_KMH = (30.0, 60.0, 100.0, 140.0)   # paper, Table 1
+MU_MAX = {30.0: 0.360, 60.0: 0.310, 100.0: 0.261,   # paper, Table 2
+          140.0: 0.225}                              # reconstructed, R3 (c/(v0+d) trend)
+TRAVELING_STIFFNESS = 1.0805e5  # reconstructed, R3: lambda_s = 0.25 at 100 km/h, 34.5 kN [N]
+BEAM_DECAY_H_PER_KM = 0.005     # reconstructed, R3: a of eq. (7) [h/km]
+BRISTLE_RENEWAL = 100.0         # reconstructed, R4: relaxation length 10 mm [1/m]
+
+
+def rig_beam(v0_kmh=100.0):
+    """Beam model of the rig rail at initial braking speed ``v0_kmh`` (R3)."""
+    return BeamModel(mu_max=MU_MAX[float(v0_kmh)], traveling_stiffness=TRAVELING_STIFFNESS,
+                     decay=BEAM_DECAY_H_PER_KM * 3.6)
+
+
+# derived, R4: least-squares fit of the bristle steady curve (kappa fixed) to
+# rig_beam(100) over slip 0.01-0.5 at 100 km/h; tests/test_paper.py re-fits it.
+BRISTLE_100 = dict(stiffness=355.67, beta=1.98259, gamma=0.204677, renewal=BRISTLE_RENEWAL)
+
+
+def rig_bristle_100():
+    """Bristle model of the rig rail at 100 km/h, fitted to :func:`rig_beam` (R4)."""
+    return BristleModel(**BRISTLE_100)
+
+
+# ----------------------------------------------------------- Section 7
+SECTION7_SPEED = kmh_to_ms(100.0)       # paper
+SECTION7_STOP_SPEED = kmh_to_ms(5.0)    # paper
+SECTION7_SWITCH_TIME = 25.0             # paper [s]
+SECTION7_MASS = (3517.0, 5276.0)        # paper [kg]
+SECTION7_DRY_LEVEL = 0.30               # calibrated, R6: PI-beam distance and time
+SECTION7_WET_RATIO = 0.4355             # derived, R6: wet peak = 1/2 dry peak of the plant
+SECTION7_RANDOM_FORCE_STD = 500.0       # reconstructed, R7 [N]
+SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
+
+PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}   # paper, Table 4 (SI, R8)
+ASMC_GAINS = dict(reaching_d=1.62, rho=1.65,                  # paper, Table 4 (SI, R8)
+                  reaching_k=0.3, boundary_layer=0.1,         # reconstructed, R8
+                  adaptation_mass=1e-6, adaptation_viscous=0.2)  # reconstructed, R8
+
+
+def design_model(name):
+    """The controller's design model: ``"beam"`` or ``"bristle"`` (rig rail, 100 km/h)."""
+    if name == "beam":
+        return rig_beam(100.0)
+    if name == "bristle":
+        return rig_bristle_100()
+    raise ValueError(f"design_model must be 'beam' or 'bristle', got {name!r}")

@@ -1,0 +1,133 @@
+"""Quarter model of a braked wheel, eqs. (1)-(4), and its disturbances.
+
+State: vehicle speed ``v`` [m/s], wheel angular speed ``w`` [rad/s] (plus the
+adhesion model's internal state). With ``sigma = v - r w``::
+
+    J dw/dt = -B(t) w + r (F_a + F_rand) - T_b - T_d           (3)
+    M dv/dt = -(F_a + F_rand) - F_r(v)                        (4)
+    F_a = mu N                                                (1)
+
+``B(t) = B_0 exp(b t)`` (pad/disc heating), ``F_r = c_r v^2`` (running resistance),
+``T_d = d T_b exp(-p t) sin(2 pi f t)`` (caliper vibration), all of Section 7.
+
+Integration (:func:`plant_step`): over a step the adhesion force is linearised
+in the slip velocity around the model's exact update, and the two mechanical
+equations are solved implicitly in that linear term. The slip mode, whose rate
+``(r^2/J + 1/M) N dmu/dsigma`` grows as ``1/v`` at low speed, is then damped
+for any step size; the scheme is first order and converges as ``dt`` shrinks.
+"""
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ._numba import kernel
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Parameters of the quarter model (one wheel and its share of the vehicle).
+
+    Parameters
+    ----------
+    mass : float
+        Mass per wheel M [kg] (paper: 3517 kg).
+    wheel_radius : float
+        Wheel radius r [m] (paper, Table 2: 0.43 m).
+    wheel_inertia : float
+        Wheel inertia J [kg m^2] (reconstructed: 60 kg m^2, docs/reconstruction.md).
+    viscous_friction : float
+        B_0 of ``B(t) = B_0 exp(b t)`` [N m s] (paper, Sec. 7 and Table 1: 0.25).
+    viscous_growth : float
+        b of ``B(t)`` [1/s] (paper, Sec. 7: 0.01).
+    running_resistance : float
+        c_r of ``F_r = c_r v^2`` [N s^2/m^2] (paper, Sec. 7: 0.63, v in m/s).
+    """
+
+    mass: float = 3517.0
+    wheel_radius: float = 0.43
+    wheel_inertia: float = 60.0
+    viscous_friction: float = 0.25
+    viscous_growth: float = 0.01
+    running_resistance: float = 0.63
+
+    def __post_init__(self):
+        for field in ("mass", "wheel_radius", "wheel_inertia"):
+            value = getattr(self, field)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"vehicle.{field} must be > 0, got {value!r}")
+        for field in ("viscous_friction", "running_resistance"):
+            value = getattr(self, field)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"vehicle.{field} must be >= 0, got {value!r}")
+        if not np.isfinite(self.viscous_growth):
+            raise ValueError("vehicle.viscous_growth must be finite")
+
+    def to_dict(self):
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class CaliperDisturbance:
+    """Caliper-vibration torque ``T_d = ratio T_b exp(-decay t) sin(2 pi frequency t)`` (Sec. 7).
+
+    Parameters
+    ----------
+    ratio : float
+        Amplitude relative to the applied brake torque [-] (paper: 0.05).
+    decay : float
+        Decay rate [1/s] (paper: 4).
+    frequency : float
+        Frequency [Hz] (paper: sin(10 pi t), 5 Hz).
+    """
+
+    ratio: float = 0.05
+    decay: float = 4.0
+    frequency: float = 5.0
+
+    def torque(self, time, brake_torque):
+        """Disturbance torque [N m] at ``time`` [s] for the applied ``brake_torque`` [N m]."""
+        return disturbance_torque(self.ratio, self.decay, self.frequency, time, brake_torque)
+
+
+@kernel
+def disturbance_torque(ratio, decay, frequency, time, brake_torque):
+    """T_d = ratio T_b exp(-decay t) sin(2 pi f t) [N m]."""
+    return ratio * brake_torque * np.exp(-decay * time) * np.sin(2.0 * np.pi * frequency * time)
+
+
+@kernel
+def viscous_coefficient(b0, growth, time):
+    """B(t) = B_0 exp(b t) [N m s]."""
+    return b0 * np.exp(growth * time)
+
+
+@kernel
+def plant_step(speed, wheel_speed, mass, inertia, radius, viscous, normal_force,
+               mu_star, dmu_dsigma, random_force, running_force, brake_torque,
+               disturbance, dt):
+    """One implicit-in-adhesion step of eqs. (3)-(4).
+
+    ``mu_star`` is the model's coefficient after the step at the slip velocity of
+    the start of the step, ``dmu_dsigma`` its sensitivity (clipped at >= 0: a
+    falling branch is unstable by nature and needs no implicit damping).
+
+    Returns
+    -------
+    (speed_new, wheel_speed_new, delta_sigma, adhesion_force)
+        ``adhesion_force`` [N] is the deterministic force used over the step.
+    """
+    slope = normal_force * (dmu_dsigma if dmu_dsigma > 0.0 else 0.0)
+    force0 = normal_force * mu_star + random_force
+    av = dt / mass
+    bw = dt / (inertia + dt * viscous)
+    wheel_drive = -viscous * wheel_speed + radius * force0 - brake_torque - disturbance
+    dsig = (-av * (force0 + running_force) - radius * bw * wheel_drive) / (
+        1.0 + (av + radius * radius * bw) * slope)
+    dv = -av * (force0 + running_force + slope * dsig)
+    dw = bw * (wheel_drive + radius * slope * dsig)
+    if wheel_speed + dw < 0.0:
+        # Locked wheel: the brake holds it at rest (static pad friction).
+        dw = -wheel_speed
+        dv = -av * (force0 + running_force + slope * radius * wheel_speed) / (1.0 + av * slope)
+        dsig = dv + radius * wheel_speed
+    return speed + dv, wheel_speed + dw, dsig, normal_force * mu_star + slope * dsig

@@ -1,0 +1,227 @@
+"""A braking scenario: what is simulated, gathered in one frozen object.
+
+A :class:`Scenario` holds the vehicle, the plant's adhesion model, the rail
+conditions and the events that change them, the actuator, the sensors, the
+controller and the numerical settings. Named presets live in :data:`SCENARIOS`
+(``get_scenario("paper-section7", controller="asmc", design_model="bristle")``).
+"""
+from dataclasses import dataclass, field, replace
+from typing import Mapping, Optional, Tuple
+
+import numpy as np
+
+from .actuator import Actuator
+from .adhesion import AdhesionModel, get_adhesion_model
+from .controllers import Controller, get_controller
+from .measurement import Sensors
+from .plant import CaliperDisturbance, Vehicle
+from .units import GRAVITY
+
+SCENARIOS = {}
+"""Registry of named scenario presets: name -> factory(**options) -> Scenario."""
+
+
+def register_scenario(name):
+    """Decorator registering a scenario factory under ``name``."""
+
+    def deco(factory):
+        SCENARIOS[name] = factory
+        return factory
+
+    return deco
+
+
+@dataclass(frozen=True)
+class Event:
+    """A step change at ``time`` [s]; fields left ``None`` are unchanged.
+
+    Parameters
+    ----------
+    time : float
+        When the change happens [s].
+    mass : float, optional
+        New mass per wheel [kg].
+    normal_force : float, optional
+        New normal force [N]; if not given and the scenario's
+        ``normal_force_follows_mass`` is true, it becomes ``mass * g``.
+    rail : str, optional
+        Name of the new rail condition.
+    """
+
+    time: float
+    mass: Optional[float] = None
+    normal_force: Optional[float] = None
+    rail: Optional[str] = None
+
+    def __post_init__(self):
+        if not np.isfinite(self.time) or self.time < 0:
+            raise ValueError(f"event.time must be >= 0 [s], got {self.time!r}")
+        if self.mass is not None and not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f"event.mass must be > 0 [kg], got {self.mass!r}")
+        if self.normal_force is not None and not (
+                np.isfinite(self.normal_force) and self.normal_force > 0):
+            raise ValueError(f"event.normal_force must be > 0 [N], got {self.normal_force!r}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything that defines one braking run.
+
+    Parameters
+    ----------
+    controller : Controller
+        The wheel-slip controller (its design model sets the reference slips).
+    adhesion : AdhesionModel
+        The plant's adhesion model ("the rail").
+    vehicle : Vehicle
+        Quarter-model parameters.
+    rail_levels : mapping
+        Rail-condition name -> rail level [-] (scales the friction limit).
+    initial_rail : str
+        Rail condition at t = 0.
+    events : tuple of Event
+        Step changes of mass, normal force and rail condition.
+    initial_speed : float
+        Speed when the brake is applied [m/s].
+    stop_speed : float
+        Braking distance and time are counted to this speed [m/s].
+    normal_force : float, optional
+        Normal force at t = 0 [N]; default ``mass * g``.
+    normal_force_follows_mass : bool
+        Whether a mass event without an explicit normal force sets ``N = M g``.
+    random_force_std : float
+        Standard deviation of the random adhesion force [N].
+    random_force_interval : float
+        Hold time of each random-force value [s]; the force is defined on its own
+        time grid, independent of ``dt``.
+    seed : int
+        Seed of the random adhesion force and sensor noise.
+    dt : float
+        Control sample and integration step [s].
+    max_time : float
+        Longest simulated time [s].
+    design_speed : float, optional
+        Speed at which design models give their reference slips [m/s]; default
+        the initial speed.
+    lock_threshold : float
+        Slip ratio counted as a wheel lock [-].
+    record_interval : float
+        Time between recorded samples [s]; 0 records every step.
+    """
+
+    controller: Controller
+    adhesion: AdhesionModel
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    rail_levels: Mapping[str, float] = field(default_factory=lambda: {"dry": 1.0})
+    initial_rail: str = "dry"
+    events: Tuple[Event, ...] = ()
+    actuator: Actuator = field(default_factory=Actuator)
+    sensors: Sensors = field(default_factory=Sensors)
+    disturbance: CaliperDisturbance = field(default_factory=CaliperDisturbance)
+    initial_speed: float = 100.0 / 3.6
+    stop_speed: float = 5.0 / 3.6
+    normal_force: Optional[float] = None
+    normal_force_follows_mass: bool = True
+    random_force_std: float = 0.0
+    random_force_interval: float = 0.01
+    seed: int = 0
+    dt: float = 1e-3
+    max_time: float = 200.0
+    design_speed: Optional[float] = None
+    lock_threshold: float = 0.95
+    record_interval: float = 0.0
+    name: str = "custom"
+
+    def __post_init__(self):
+        if not isinstance(self.adhesion, AdhesionModel):
+            object.__setattr__(self, "adhesion", get_adhesion_model(self.adhesion))
+        if not isinstance(self.controller, Controller):
+            raise TypeError("scenario.controller must be a Controller (see get_controller)")
+        object.__setattr__(self, "events", tuple(sorted(self.events, key=lambda e: e.time)))
+        object.__setattr__(self, "rail_levels", dict(self.rail_levels))
+        checks = [
+            ("dt", self.dt, 0.0, 0.1),
+            ("initial_speed", self.initial_speed, 0.0, 200.0),
+            ("max_time", self.max_time, 0.0, 1e5),
+        ]
+        for name, value, low, high in checks:
+            if not (np.isfinite(value) and low < value <= high):
+                raise ValueError(f"{name} must be in ({low}, {high}], got {value!r}")
+        if not (np.isfinite(self.stop_speed) and 0 <= self.stop_speed < self.initial_speed):
+            raise ValueError(f"stop_speed must be in [0, initial_speed), got {self.stop_speed!r}")
+        if not (np.isfinite(self.random_force_std) and self.random_force_std >= 0):
+            raise ValueError(f"random_force_std must be >= 0 [N], got {self.random_force_std!r}")
+        if not (np.isfinite(self.random_force_interval) and self.random_force_interval > 0):
+            raise ValueError("random_force_interval must be > 0 [s], got "
+                             f"{self.random_force_interval!r}")
+        if not (0.0 < self.lock_threshold <= 1.0):
+            raise ValueError(f"lock_threshold must be in (0, 1], got {self.lock_threshold!r}")
+        if not (np.isfinite(self.record_interval) and self.record_interval >= 0):
+            raise ValueError(f"record_interval must be >= 0 [s], got {self.record_interval!r}")
+        for cond, level in self.rail_levels.items():
+            if not (np.isfinite(level) and level > 0):
+                raise ValueError(f"rail_levels.{cond} must be > 0, got {level!r}")
+        for cond in [self.initial_rail] + [e.rail for e in self.events if e.rail]:
+            if cond not in self.rail_levels:
+                raise ValueError(f"rail condition {cond!r} is not defined; defined: "
+                                 f"{sorted(self.rail_levels)}")
+        self.actuator.delay_steps(self.dt)  # refuses a fractional dead time
+
+    # ----------------------------------------------------------------- helpers
+    @property
+    def initial_normal_force(self):
+        """Normal force at t = 0 [N]."""
+        if self.normal_force is not None:
+            return float(self.normal_force)
+        return self.vehicle.mass * GRAVITY
+
+    def reference_slips(self):
+        """Reference slip ratio per rail condition, from the controller's design model."""
+        speed = self.initial_speed if self.design_speed is None else self.design_speed
+        return self.controller.reference_slips(self.rail_levels, speed,
+                                               self.initial_normal_force)
+
+    def schedule(self):
+        """Piecewise-constant schedule, one row per segment.
+
+        Columns: start time [s], mass [kg], normal force [N], rail level,
+        reference slip ratio, rail level known to the controller.
+        """
+        refs = self.reference_slips()
+        mass = self.vehicle.mass
+        normal = self.initial_normal_force
+        rail = self.initial_rail
+        rows = [[0.0, mass, normal, self.rail_levels[rail], refs[rail], self.rail_levels[rail]]]
+        for ev in self.events:
+            if ev.mass is not None:
+                mass = ev.mass
+                if ev.normal_force is None and self.normal_force_follows_mass:
+                    normal = mass * GRAVITY
+            if ev.normal_force is not None:
+                normal = ev.normal_force
+            if ev.rail is not None:
+                rail = ev.rail
+            row = [ev.time, mass, normal, self.rail_levels[rail], refs[rail],
+                   self.rail_levels[rail]]
+            if rows[-1][0] == ev.time:
+                rows[-1] = row
+            else:
+                rows.append(row)
+        return np.array(rows, dtype=float)
+
+    def replace(self, **changes):
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return replace(self, **changes)
+
+
+def get_scenario(name, **options):
+    """Build a registered scenario preset by name."""
+    try:
+        factory = SCENARIOS[name]
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r}; choose one of {sorted(SCENARIOS)}") from None
+    return factory(**options)
+
+
+__all__ = ["Event", "SCENARIOS", "Scenario", "get_controller", "get_scenario",
+           "register_scenario"]
