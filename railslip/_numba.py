@@ -1,11 +1,47 @@
-"""Single place where numba is imported, so the rest of the package reads plainly.
+"""Single place where numba is configured, so the rest of the package reads plainly.
 
 All kernels are compiled with ``cache=True``: the first run on a machine pays the
-compilation (a few seconds), later runs load the cached machine code.
+compilation (seconds), later runs load the cached machine code. numba checks a
+cached kernel against its own source file only, not against the kernels it
+inlines from other modules; so the cache lives in a folder named after a hash
+of the whole package's source, and any edit anywhere gives a fresh cache.
+Set ``NUMBA_CACHE_DIR`` to choose the folder yourself.
 """
+import hashlib
+import os
+import pathlib
+import tempfile
+
 from numba import njit as _njit
+from numba.core import config as _config
+
+
+def _cache_dir():
+    digest = hashlib.sha1()
+    for path in sorted(pathlib.Path(__file__).parent.rglob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    for root in (base, tempfile.gettempdir()):
+        folder = os.path.join(root, "railslip", "numba", digest.hexdigest()[:16])
+        try:
+            os.makedirs(folder, exist_ok=True)
+            probe = os.path.join(folder, ".write-test")
+            with open(probe, "w"):
+                pass
+            os.remove(probe)
+            return folder
+        except OSError:
+            continue
+    return None
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    _folder = _cache_dir()
+    if _folder:
+        _config.CACHE_DIR = _folder
 
 
 def kernel(func):
-    """Compile ``func`` as a no-Python, cached, fastmath-free numba kernel."""
+    """Compile ``func`` as a no-Python, cached numba kernel."""
     return _njit(cache=True, fastmath=False, nogil=True)(func)

@@ -53,15 +53,17 @@ SECTION7_SPEED = kmh_to_ms(100.0)       # paper
 SECTION7_STOP_SPEED = kmh_to_ms(5.0)    # paper
 SECTION7_SWITCH_TIME = 25.0             # paper [s]
 SECTION7_MASS = (3517.0, 5276.0)        # paper [kg]
-SECTION7_DRY_LEVEL = 0.30               # calibrated, R6: PI-beam distance and time
+SECTION7_DRY_LEVEL = 0.2968              # calibrated, R6: PI-beam distance and time
 SECTION7_WET_RATIO = 0.4355             # derived, R6: wet peak = 1/2 dry peak of the plant
-SECTION7_RANDOM_FORCE_STD = 500.0       # reconstructed, R7 [N]
+SECTION7_RANDOM_FORCE_STD = 200.0       # reconstructed, R7 [N]
 SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
 
 PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}   # paper, Table 4 (SI, R8)
-ASMC_GAINS = dict(reaching_d=1.62, rho=1.65,                  # paper, Table 4 (SI, R8)
-                  reaching_k=0.3, boundary_layer=0.1,         # reconstructed, R8
-                  adaptation_mass=1e-6, adaptation_viscous=0.2)  # reconstructed, R8
+ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)  # paper, Table 4 (read as 1/s: unstable, R8)
+ASMC_GAINS = dict(reaching_d=0.2663, rho=0.2712,   # derived, R8: printed ratio, 45 deg margin
+                  reaching_k=0.3, boundary_layer=1.0,            # reconstructed, R8
+                  adaptation_mass=1e-7, adaptation_viscous=0.2,  # reconstructed, R8
+                  integral_limit=0.5)                            # reconstructed, R8
 
 
 def design_model(name):

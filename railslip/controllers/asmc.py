@@ -37,8 +37,14 @@ INTEGRAL, MODEL_STATE, THETA_MASS, THETA_VISCOUS = 0, 1, 2, 3
 
 @kernel
 def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, slip_ref,
-              rail_level):
-    """One ASMC sample. Returns ``(command, s, adhesion_torque_estimate)``."""
+              rail_level, max_torque):
+    """One ASMC sample. Returns ``(command, s, adhesion_torque_estimate)``.
+
+    While the command is saturated in the direction the error pushes it, the
+    integral of (33) is held and the adaptation paused (anti-windup). The
+    estimates are projected onto the box ``p[11:15]`` (a standard modification
+    that keeps dV/dt <= 0 when the true parameters lie in the box).
+    """
     reach_d, reach_k, rho, layer = p[0], p[1], p[2], p[3]
     gain_mass, gain_viscous = p[4], p[5]
     mass_n, viscous_n, normal_n, radius, inertia = p[6], p[7], p[8], p[9], p[10]
@@ -46,6 +52,10 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
     sigma = speed - wheel_linear
     error = slip_ref * speed - sigma
     integral = state[INTEGRAL] + error * dt
+    limit = p[15]
+    if limit > 0.0 and rho > 0.0:  # |rho integral(e)| <= limit (anti-windup)
+        bound = limit / rho
+        integral = min(max(integral, -bound), bound)
     s = error + rho * integral  # (33)
     z_new, mu, _, _ = adhesion_step(adh_kind, adh_p, state[MODEL_STATE], sigma, wheel_linear,
                                     speed, normal_n, rail_level, dt)
@@ -66,10 +76,14 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
                + state[THETA_MASS] * phi_mass + state[THETA_VISCOUS] * phi_viscous
                + rho * error + reach_d * s + reach_k * switching)  # (45)
     command = inertia / radius * bracket
-    state[THETA_MASS] += dt * gain_mass * s * phi_mass  # (49)
-    state[THETA_VISCOUS] += dt * gain_viscous * s * phi_viscous
-    state[INTEGRAL] = integral
     state[MODEL_STATE] = z_new
+    if (command >= max_torque and error > 0.0) or (command <= 0.0 and error < 0.0):
+        return command, s, torque_a  # saturated: hold integral and estimates
+    state[INTEGRAL] = integral
+    th_m = state[THETA_MASS] + dt * gain_mass * s * phi_mass  # (49)
+    th_v = state[THETA_VISCOUS] + dt * gain_viscous * s * phi_viscous
+    state[THETA_MASS] = min(max(th_m, p[11]), p[12])
+    state[THETA_VISCOUS] = min(max(th_v, p[13]), p[14])
     return command, s, torque_a
 
 
@@ -89,11 +103,17 @@ class ASMController(Controller):
     boundary_layer : float
         Width phi_b of sat(s/phi_b) [m/s]; 0 = sgn(s) as in (39).
     adaptation_mass : float
-        Adaptive gain for theta_1 = 1/M - 1/M_n [1/(kg^2 m)]... see docs (units per law 49).
+        Gain of (49) for theta_1 = 1/M - 1/M_n [1/(kg N m)] (reconstructed).
     adaptation_viscous : float
-        Adaptive gain for theta_2 = B_p.
+        Gain of (49) for theta_2 = B_p [N kg m s^2 / m^2] (reconstructed).
     nominal_mass, nominal_viscous, nominal_normal_force : float, optional
         M_n [kg], B_n [N m s], N_n [N]; default: the scenario's initial values.
+    mass_range : (float, float)
+        Projection box of the mass estimate, as multiples of M_n.
+    viscous_range : float
+        Projection box of the viscous estimate: ``-B_n <= B_p <= viscous_range B_n``.
+    integral_limit : float
+        Bound on ``|rho integral(e)|`` in (33) [m/s]; 0 = unbounded (anti-windup).
     """
 
     reaching_d: float = 1.62
@@ -105,13 +125,16 @@ class ASMController(Controller):
     nominal_mass: Optional[float] = None
     nominal_viscous: Optional[float] = None
     nominal_normal_force: Optional[float] = None
+    mass_range: tuple = (0.5, 3.0)
+    viscous_range: float = 10.0
+    integral_limit: float = 0.0
 
     kind = ASMC
 
     def __post_init__(self):
         super().__post_init__()
         for name in ("reaching_d", "reaching_k", "rho", "boundary_layer", "adaptation_mass",
-                     "adaptation_viscous"):
+                     "adaptation_viscous", "integral_limit"):
             self._check(name, getattr(self, name))
         for name in ("nominal_mass", "nominal_normal_force"):
             if getattr(self, name) is not None:
@@ -123,4 +146,8 @@ class ASMController(Controller):
         normal_n = normal_force if self.nominal_normal_force is None else self.nominal_normal_force
         return np.array([self.reaching_d, self.reaching_k, self.rho, self.boundary_layer,
                          self.adaptation_mass, self.adaptation_viscous, mass_n, visc_n,
-                         normal_n, vehicle.wheel_radius, vehicle.wheel_inertia], dtype=float)
+                         normal_n, vehicle.wheel_radius, vehicle.wheel_inertia,
+                         1.0 / (self.mass_range[1] * mass_n) - 1.0 / mass_n,
+                         1.0 / (self.mass_range[0] * mass_n) - 1.0 / mass_n,
+                         -visc_n, self.viscous_range * max(visc_n, 1e-12),
+                         self.integral_limit], dtype=float)

@@ -16,4 +16,4 @@ def controller_step(kind, p, state, adh_kind, adh_p, dt, speed, wheel_speed, acc
         error = slip_ref * speed - (speed - radius * wheel_speed)
         return pi_step(p, state, error, dt, max_torque), error, 0.0
     return asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration,
-                     slip_ref, rail_level)
+                     slip_ref, rail_level, max_torque)

@@ -1,0 +1,284 @@
+"""TOML configuration of a run: parsed and checked at the boundary with pydantic.
+
+A configuration either starts from a named preset (``preset = "paper-section7"``)
+and overrides some of it, or defines every part itself. Every section and key
+is documented in docs/configuration.md; ``examples/`` holds commented files.
+Errors name the field and its allowed range (:class:`ConfigError`), and are
+raised before anything runs or is written.
+"""
+import tomllib
+from dataclasses import fields, replace
+from typing import Dict, List, Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .actuator import Actuator
+from .adhesion import ADHESION_MODELS, get_adhesion_model
+from .controllers import CONTROLLERS, get_controller
+from .measurement import Sensors
+from .plant import CaliperDisturbance, Vehicle
+from .scenario import SCENARIOS, Event, Scenario, get_scenario
+from .units import kmh_to_ms
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot run; the message names the field and allowed values."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class RunSection(_Section):
+    dt: Optional[float] = Field(None, gt=0, le=0.1, description="step [s]")
+    max_time: Optional[float] = Field(None, gt=0, le=1e5, description="[s]")
+    initial_speed_kmh: Optional[float] = Field(None, gt=0, le=720)
+    stop_speed_kmh: Optional[float] = Field(None, ge=0, le=720)
+    design_speed_kmh: Optional[float] = Field(None, gt=0, le=720)
+    seed: Optional[int] = Field(None, ge=0)
+    record_interval: Optional[float] = Field(None, ge=0, le=0.01,
+                                             description="[s], at most 10 ms")
+    lock_threshold: Optional[float] = Field(None, gt=0, le=1)
+
+
+class VehicleSection(_Section):
+    mass: Optional[float] = Field(None, gt=0, le=1e6, description="[kg]")
+    wheel_radius: Optional[float] = Field(None, gt=0, le=5, description="[m]")
+    wheel_inertia: Optional[float] = Field(None, gt=0, le=1e4, description="[kg m^2]")
+    viscous_friction: Optional[float] = Field(None, ge=0, le=1e4, description="[N m s]")
+    viscous_growth: Optional[float] = Field(None, ge=-1, le=1, description="[1/s]")
+    running_resistance: Optional[float] = Field(None, ge=0, le=1e3, description="[N s^2/m^2]")
+    normal_force: Optional[float] = Field(None, gt=0, le=1e7, description="[N]")
+    normal_force_follows_mass: Optional[bool] = None
+
+
+class RailSection(_Section):
+    initial: Optional[str] = None
+    levels: Optional[Dict[str, float]] = None
+
+
+class EventSection(_Section):
+    time: float = Field(ge=0, description="[s]")
+    mass: Optional[float] = Field(None, gt=0, le=1e6)
+    normal_force: Optional[float] = Field(None, gt=0, le=1e7)
+    rail: Optional[str] = None
+
+
+class ActuatorSection(_Section):
+    dead_time: Optional[float] = Field(None, ge=0, le=10)
+    time_constant: Optional[float] = Field(None, ge=0, le=100)
+    max_torque: Optional[float] = Field(None, gt=0, le=1e6)
+
+
+class SensorsSection(_Section):
+    acceleration_time_constant: Optional[float] = Field(None, ge=0, le=10)
+    speed_noise: Optional[float] = Field(None, ge=0, le=10)
+    wheel_speed_noise: Optional[float] = Field(None, ge=0, le=100)
+
+
+class DisturbanceSection(_Section):
+    ratio: Optional[float] = Field(None, ge=0, le=10)
+    decay: Optional[float] = Field(None, ge=0, le=1e3)
+    frequency: Optional[float] = Field(None, ge=0, le=1e3)
+
+
+class NoiseSection(_Section):
+    random_force_std: Optional[float] = Field(None, ge=0, le=1e6, description="[N]")
+    random_force_interval: Optional[float] = Field(None, gt=0, le=10, description="[s]")
+
+
+class ModelSection(BaseModel):
+    """An adhesion model: ``model`` plus that model's parameters."""
+
+    model_config = ConfigDict(extra="allow")
+    model: str
+
+
+class ControllerSection(BaseModel):
+    model_config = ConfigDict(extra="allow")
+    type: str
+    design_model: Optional[ModelSection | str] = None
+    reference_slip: Optional[Dict[str, float]] = None
+
+
+class Config(_Section):
+    preset: Optional[str] = None
+    preset_options: Optional[Dict[str, str]] = None
+    name: Optional[str] = None
+    run: RunSection = RunSection()
+    vehicle: VehicleSection = VehicleSection()
+    adhesion: Optional[ModelSection] = None
+    rail: RailSection = RailSection()
+    events: Optional[List[EventSection]] = None
+    actuator: ActuatorSection = ActuatorSection()
+    sensors: SensorsSection = SensorsSection()
+    disturbance: DisturbanceSection = DisturbanceSection()
+    noise: NoiseSection = NoiseSection()
+    controller: Optional[ControllerSection] = None
+
+
+def _pydantic_message(err):
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"])
+    if first["type"] == "extra_forbidden":
+        return f"{loc}: unknown field"
+    got = first.get("input")
+    return f"{loc}: {first['msg']} (got {got!r})"
+
+
+def _model(section, where):
+    data = section if isinstance(section, dict) else (
+        {"model": section} if isinstance(section, str) else section.model_dump())
+    name = data.pop("model")
+    if name not in ADHESION_MODELS:
+        raise ConfigError(f"{where}.model: unknown adhesion model {name!r}; allowed: "
+                          f"{', '.join(sorted(ADHESION_MODELS))}")
+    allowed = {f.name for f in fields(ADHESION_MODELS[name])}
+    for key in data:
+        if key not in allowed:
+            raise ConfigError(f"{where}.{key}: unknown parameter of model {name!r}; allowed: "
+                              f"{', '.join(sorted(allowed))}")
+    try:
+        return get_adhesion_model(name, **data)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{where}.{exc}") from None
+
+
+def _overrides(section):
+    return {k: v for k, v in section.model_dump().items() if v is not None}
+
+
+def _dataclass(cls, base, section, where):
+    try:
+        return replace(base, **_overrides(section)) if base is not None else cls(
+            **_overrides(section))
+    except (ValueError, TypeError) as exc:
+        msg = str(exc)
+        raise ConfigError(msg if msg.startswith(where) else f"{where}: {msg}") from None
+
+
+def scenario_from_config(cfg: Config) -> Scenario:
+    """Build a :class:`Scenario` from a parsed configuration (raises :class:`ConfigError`)."""
+    adhesion = _model(cfg.adhesion, "adhesion") if cfg.adhesion is not None else None
+    controller = _controller(cfg.controller) if cfg.controller is not None else None
+    if cfg.preset is not None:
+        if cfg.preset not in SCENARIOS:
+            raise ConfigError(f"preset: unknown preset {cfg.preset!r}; allowed: "
+                              f"{', '.join(sorted(SCENARIOS))}")
+        opts = dict(cfg.preset_options or {})
+        try:
+            base = get_scenario(cfg.preset, **opts)
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"preset_options: {exc}") from None
+    else:
+        if cfg.adhesion is None or cfg.controller is None:
+            raise ConfigError("adhesion and controller: required when no preset is given")
+        base = None
+
+    changes = {}
+    changes["vehicle"] = _dataclass(Vehicle, base.vehicle if base else Vehicle(),
+                                    VehicleSection(**{k: v for k, v in cfg.vehicle.model_dump()
+                                                      .items() if k in {f.name for f in
+                                                                        fields(Vehicle)}}),
+                                    "vehicle")
+    if cfg.vehicle.normal_force is not None:
+        changes["normal_force"] = cfg.vehicle.normal_force
+    if cfg.vehicle.normal_force_follows_mass is not None:
+        changes["normal_force_follows_mass"] = cfg.vehicle.normal_force_follows_mass
+    changes["actuator"] = _dataclass(Actuator, base.actuator if base else Actuator(),
+                                     cfg.actuator, "actuator")
+    changes["sensors"] = _dataclass(Sensors, base.sensors if base else Sensors(), cfg.sensors,
+                                    "sensors")
+    changes["disturbance"] = _dataclass(
+        CaliperDisturbance, base.disturbance if base else CaliperDisturbance(), cfg.disturbance,
+        "disturbance")
+    if adhesion is not None:
+        changes["adhesion"] = adhesion
+    if cfg.rail.levels is not None:
+        for cond, level in cfg.rail.levels.items():
+            if not level > 0:
+                raise ConfigError(f"rail.levels.{cond}: must be > 0 (got {level!r})")
+        changes["rail_levels"] = dict(cfg.rail.levels)
+    if cfg.rail.initial is not None:
+        changes["initial_rail"] = cfg.rail.initial
+    if cfg.events is not None:
+        changes["events"] = tuple(Event(**_overrides(e)) for e in cfg.events)
+    run = cfg.run
+    for key, target, conv in (("dt", "dt", float), ("max_time", "max_time", float),
+                              ("initial_speed_kmh", "initial_speed", kmh_to_ms),
+                              ("stop_speed_kmh", "stop_speed", kmh_to_ms),
+                              ("design_speed_kmh", "design_speed", kmh_to_ms),
+                              ("seed", "seed", int), ("record_interval", "record_interval", float),
+                              ("lock_threshold", "lock_threshold", float)):
+        value = getattr(run, key)
+        if value is not None:
+            changes[target] = conv(value)
+    for key in ("random_force_std", "random_force_interval"):
+        value = getattr(cfg.noise, key)
+        if value is not None:
+            changes[key] = value
+    if controller is not None:
+        changes["controller"] = controller
+    if cfg.name is not None:
+        changes["name"] = cfg.name
+    try:
+        if base is None:
+            return Scenario(**changes)
+        return replace(base, **changes)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _controller(section):
+    data = section.model_dump()
+    kind = data.pop("type")
+    if kind not in CONTROLLERS:
+        raise ConfigError(f"controller.type: unknown controller {kind!r}; allowed: "
+                          f"{', '.join(sorted(CONTROLLERS))}")
+    design = data.pop("design_model")
+    if design is None:
+        raise ConfigError("controller.design_model: required (a model name or table)")
+    data["design_model"] = _model(design if isinstance(design, (str, dict)) else dict(design),
+                                  "controller.design_model")
+    allowed = {f.name for f in fields(CONTROLLERS[kind])}
+    for key in data:
+        if key not in allowed:
+            raise ConfigError(f"controller.{key}: unknown parameter of controller {kind!r}; "
+                              f"allowed: {', '.join(sorted(allowed))}")
+    if data.get("reference_slip") is None:
+        data.pop("reference_slip", None)
+    try:
+        return get_controller(kind, **data)
+    except (ValueError, TypeError) as exc:
+        msg = str(exc)
+        raise ConfigError(msg if msg.startswith("controller") else f"controller: {msg}") from None
+
+
+def parse_config(text, source="<string>"):
+    """Parse TOML text into a :class:`Scenario` (raises :class:`ConfigError`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: TOML syntax error: {exc}") from None
+    try:
+        cfg = Config(**data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {_pydantic_message(exc)}") from None
+    except TypeError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    try:
+        return scenario_from_config(cfg)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def load_config(path):
+    """Read and check a TOML file; returns a :class:`Scenario`."""
+    try:
+        with open(path, "rb") as fh:
+            text = fh.read().decode("utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not UTF-8 text") from None
+    return parse_config(text, str(path))

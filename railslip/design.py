@@ -1,0 +1,62 @@
+"""Linearised loop analysis used to choose and check controller gains.
+
+Around an operating point the slip velocity obeys, from eqs. (3)-(4),
+``dsigma/dt = -k_a sigma + (r/J) T_b``, with the adhesion's natural damping
+``k_a = (r^2/J + 1/M) N dmu/dsigma``. The actuator is
+``G_a(s) = exp(-T_dead s) / (T_lag s + 1)``. Loop transfer functions:
+
+* PI: ``L = G_a(s) (r/J)(K_p + K_i/s) / (s + k_a)``;
+* ASMC: its equivalent control cancels ``k_a`` and the ``r/J`` gain, leaving
+  ``L = G_a(s) (D_eff + rho + D_eff rho / s) / s`` with ``D_eff = D + K / phi_b``
+  (the boundary layer acts as extra proportional gain).
+
+These are the usual crossover / phase-margin checks an engineer does by hand;
+docs/reconstruction.md (R8) uses them to decide the gains.
+"""
+import numpy as np
+from scipy.optimize import brentq
+
+
+def actuator_response(omega, dead_time=0.15, time_constant=0.6):
+    """Frequency response of ``exp(-T_dead s) / (T_lag s + 1)`` at ``omega`` [rad/s]."""
+    s = 1j * np.asarray(omega, float)
+    return np.exp(-dead_time * s) / (time_constant * s + 1.0)
+
+
+def pi_loop(omega, kp, ki, radius=0.43, inertia=60.0, natural_damping=0.0, **actuator):
+    """Loop transfer function of the PI slip loop at ``omega`` [rad/s]."""
+    s = 1j * np.asarray(omega, float)
+    return (actuator_response(omega, **actuator) * (radius / inertia) * (kp + ki / s)
+            / (s + natural_damping))
+
+
+def asmc_loop(omega, reaching_d, rho, reaching_k=0.0, boundary_layer=0.0, **actuator):
+    """Loop transfer function of the linearised ASMC slip loop at ``omega`` [rad/s]."""
+    s = 1j * np.asarray(omega, float)
+    d_eff = reaching_d + (reaching_k / boundary_layer if boundary_layer > 0 else 0.0)
+    return actuator_response(omega, **actuator) * (d_eff + rho + d_eff * rho / s) / s
+
+
+def margins(loop, omega_max=100.0):
+    """Crossover frequency [rad/s] and phase margin [deg] of ``loop(omega)``.
+
+    Returns ``(nan, nan)`` when the gain never crosses 1 below ``omega_max``.
+    """
+    grid = np.logspace(-3, np.log10(omega_max), 4000)
+    mag = np.abs(loop(grid))
+    above = np.nonzero(mag >= 1.0)[0]
+    if above.size == 0 or above[-1] == grid.size - 1:
+        return float("nan"), float("nan")
+    i = above[-1]
+    wc = brentq(lambda w: np.abs(loop(w)) - 1.0, grid[i], grid[i + 1])
+    path = np.append(grid[grid < wc], wc)
+    phase = np.degrees(np.unwrap(np.angle(loop(path))))
+    if phase[0] > 0.0:  # a type-2 loop starts at -180 deg, which angle() may call +180
+        phase = phase - 360.0
+    phase = phase[-1]
+    return float(wc), float(180.0 + phase)
+
+
+def scale_for_phase_margin(loop_of_scale, target_deg=45.0, lo=1e-3, hi=1.0):
+    """Scale factor ``x`` at which ``loop_of_scale(x)`` has the target phase margin."""
+    return brentq(lambda x: margins(loop_of_scale(x))[1] - target_deg, lo, hi)
