@@ -16,6 +16,7 @@ from .actuator import Actuator
 from .adhesion import ADHESION_MODELS, get_adhesion_model
 from .controllers import CONTROLLERS, get_controller
 from .measurement import Sensors
+from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .scenario import SCENARIOS, Event, Scenario, get_scenario
 from .units import kmh_to_ms
@@ -82,6 +83,10 @@ class DisturbanceSection(_Section):
     frequency: Optional[float] = Field(None, ge=0, le=1e3)
 
 
+class ObserverSection(_Section):
+    time_constant: Optional[float] = Field(None, gt=0, le=10, description="[s]")
+
+
 class NoiseSection(_Section):
     random_force_std: Optional[float] = Field(None, ge=0, le=1e6, description="[N]")
     random_force_interval: Optional[float] = Field(None, gt=0, le=10, description="[s]")
@@ -114,6 +119,7 @@ class Config(_Section):
     sensors: SensorsSection = SensorsSection()
     disturbance: DisturbanceSection = DisturbanceSection()
     noise: NoiseSection = NoiseSection()
+    observer: ObserverSection = ObserverSection()
     controller: Optional[ControllerSection] = None
 
 
@@ -192,6 +198,8 @@ def scenario_from_config(cfg: Config) -> Scenario:
     changes["disturbance"] = _dataclass(
         CaliperDisturbance, base.disturbance if base else CaliperDisturbance(), cfg.disturbance,
         "disturbance")
+    changes["observer"] = _dataclass(
+        AdhesionObserver, base.observer if base else AdhesionObserver(), cfg.observer, "observer")
     if adhesion is not None:
         changes["adhesion"] = adhesion
     if cfg.rail.levels is not None:

@@ -23,6 +23,7 @@ from .adhesion.kernels import adhesion_step
 from .controllers.base import STATE_SIZE
 from .controllers.kernels import controller_step
 from .measurement import acceleration_filter
+from .observer import observer_step
 from .plant import disturbance_torque, plant_step, viscous_coefficient
 from .slip import slip_ratio
 
@@ -33,7 +34,7 @@ P_RADIUS, P_INERTIA, P_B0, P_BGROWTH, P_RESIST, P_TD_RATIO, P_TD_DECAY, P_TD_FRE
 # schedule columns
 S_TIME, S_MASS, S_NORMAL, S_LEVEL, S_SLIPREF, S_CTRL_LEVEL = range(6)
 # run parameters
-R_DT, R_TMAX, R_VSTOP, R_RECORD_EVERY, R_LOCK, R_NOISE_DT, R_TAU_F = range(7)
+R_DT, R_TMAX, R_VSTOP, R_RECORD_EVERY, R_LOCK, R_NOISE_DT, R_TAU_F, R_TAU_OBS = range(8)
 # actuator parameters
 A_DELAY, A_LAG, A_MEAN, A_TMAX = range(4)
 
@@ -49,7 +50,8 @@ CHANNELS = ("time_s", "speed_m_s", "wheel_speed_rad_s", "slip_ratio", "slip_rati
             "adhesion_coefficient", "random_force_N", "running_resistance_N",
             "disturbance_torque_Nm", "mass_kg", "normal_force_N", "rail_level",
             "distance_m", "sliding_variable", "adhesion_torque_estimate_Nm",
-            "theta_mass", "theta_viscous", "acceleration_estimate_m_s2", "viscous_Nms")
+            "theta_mass", "theta_viscous", "acceleration_estimate_m_s2", "viscous_Nms",
+            "adhesion_coefficient_estimate")
 """Names of the recorded channels, in order (SI units as the suffix says)."""
 N_CHANNELS = len(CHANNELS)
 
@@ -80,6 +82,7 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     lock_threshold = run_p[R_LOCK]
     noise_dt = run_p[R_NOISE_DT]
     tau_f = run_p[R_TAU_F]
+    tau_obs = run_p[R_TAU_OBS]
     radius = plant_p[P_RADIUS]
     inertia = plant_p[P_INERTIA]
     n_delay = int(act_p[A_DELAY])
@@ -105,6 +108,8 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     act_state = np.zeros(1)
     filt_state = np.zeros(1)
     filt_state[0] = v
+    obs_state = np.zeros(1)
+    obs_state[0] = -inertia / tau_obs * w
     ctrl_state = np.zeros(STATE_SIZE)
     prev_accel = 0.0
     seg = 0
@@ -135,6 +140,7 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
                                                  ctrl_adh_p, dt, v_m, w_m, accel, lam_ref,
                                                  ctrl_level, radius, t_cap)
         torque = actuator_step(act_buffer, k, act_state, command, t_cap, lag_f, lag_m)
+        ta_obs = observer_step(obs_state, w_m, torque, inertia, plant_p[P_B0], tau_obs, dt)
         t_dist = disturbance_torque(plant_p[P_TD_RATIO], plant_p[P_TD_DECAY],
                                     plant_p[P_TD_FREQ], t, torque)
 
@@ -175,6 +181,7 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
             r_[19] = ctrl_state[3]
             r_[20] = accel
             r_[21] = viscous
+            r_[22] = ta_obs / (normal * radius) if normal > 0.0 else 0.0
             rows += 1
 
         # 5. metrics over the step (the last one only up to the stop crossing)

@@ -14,6 +14,7 @@ from .actuator import Actuator
 from .adhesion import AdhesionModel, get_adhesion_model
 from .controllers import Controller, get_controller
 from .measurement import Sensors
+from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .units import GRAVITY
 
@@ -81,6 +82,14 @@ class Scenario:
         Rail condition at t = 0.
     events : tuple of Event
         Step changes of mass, normal force and rail condition.
+    actuator : Actuator
+        Dead time, lag and torque limits of the brake.
+    sensors : Sensors
+        What the controller measures (acceleration filter, sensor noise).
+    disturbance : CaliperDisturbance
+        Caliper-vibration torque T_d.
+    observer : AdhesionObserver
+        Adhesion-torque observer run online (channel ``adhesion_coefficient_estimate``).
     initial_speed : float
         Speed when the brake is applied [m/s].
     stop_speed : float
@@ -118,6 +127,7 @@ class Scenario:
     actuator: Actuator = field(default_factory=Actuator)
     sensors: Sensors = field(default_factory=Sensors)
     disturbance: CaliperDisturbance = field(default_factory=CaliperDisturbance)
+    observer: AdhesionObserver = field(default_factory=AdhesionObserver)
     initial_speed: float = 100.0 / 3.6
     stop_speed: float = 5.0 / 3.6
     normal_force: Optional[float] = None
@@ -241,6 +251,7 @@ def scenario_to_dict(scenario):
            "reference_slips": sc.reference_slips(),
            "vehicle": asdict(sc.vehicle), "actuator": asdict(sc.actuator),
            "sensors": asdict(sc.sensors), "disturbance": asdict(sc.disturbance),
+           "observer": asdict(sc.observer),
            "rail_levels": dict(sc.rail_levels), "initial_rail": sc.initial_rail,
            "events": [asdict(e) for e in sc.events]}
     for key in ("initial_speed", "stop_speed", "normal_force", "normal_force_follows_mass",

@@ -18,7 +18,8 @@ def kernel_inputs(scenario, record=True):
     dt = float(sc.dt)
     rec_every = max(1, int(round(sc.record_interval / dt))) if sc.record_interval > 0 else 1
     run_p = np.array([dt, sc.max_time, sc.stop_speed, rec_every, sc.lock_threshold,
-                      sc.random_force_interval, sc.sensors.acceleration_time_constant])
+                      sc.random_force_interval, sc.sensors.acceleration_time_constant,
+                      sc.observer.time_constant])
     plant_p = np.array([veh.wheel_radius, veh.wheel_inertia, veh.viscous_friction,
                         veh.viscous_growth, veh.running_resistance, sc.disturbance.ratio,
                         sc.disturbance.decay, sc.disturbance.frequency, sc.initial_speed])

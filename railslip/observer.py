@@ -1,0 +1,94 @@
+"""Adhesion-torque observer, eqs. (25)-(29) of the paper.
+
+Neglecting the caliper disturbance, eq. (3) gives ``T_a = J dw/dt + B w + T_b`` (25).
+The derivative is filtered by ``1 / (tau s + 1)`` (27), which splits into a
+direct term and a low-pass (28)::
+
+    T_a_hat = (J / tau) w + [(B - J / tau) w + T_b] / (tau s + 1)
+    mu_hat  = T_a_hat / (N r)                                       (29)
+
+The low-pass is discretised exactly for inputs held over a sample, so on
+noise-free data ``T_a_hat`` is the true adhesion torque seen through
+``1 / (tau s + 1)``. The same compiled step serves the online observer inside
+the simulation loop and :meth:`AdhesionObserver.estimate` on recorded data.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._numba import kernel
+
+
+@kernel
+def observer_step(state, wheel_speed, brake_torque, inertia, viscous, tau, dt):
+    """Advance the observer by one sample; return ``T_a_hat`` [N m] at the sample.
+
+    ``state[0]`` is the low-pass output of ``(B - J/tau) w + T_b``. The
+    estimate is formed from the state at the start of the sample, then the
+    low-pass moves over ``dt`` with the inputs held.
+    """
+    estimate = inertia / tau * wheel_speed + state[0]
+    u = (viscous - inertia / tau) * wheel_speed + brake_torque
+    state[0] += -np.expm1(-dt / tau) * (u - state[0])
+    return estimate
+
+
+@kernel
+def observer_run(wheel_speed, brake_torque, inertia, viscous, tau, dt):
+    """Offline observer over sampled arrays; returns ``T_a_hat`` at each sample [N m]."""
+    out = np.empty(wheel_speed.size)
+    state = np.zeros(1)
+    state[0] = -inertia / tau * wheel_speed[0] if wheel_speed.size else 0.0
+    for k in range(wheel_speed.size):
+        out[k] = observer_step(state, wheel_speed[k], brake_torque[k], inertia, viscous, tau, dt)
+    return out
+
+
+@dataclass(frozen=True)
+class AdhesionObserver:
+    """Adhesion-torque observer of eqs. (25)-(29).
+
+    Parameters
+    ----------
+    time_constant : float
+        Filter time constant tau [s] (reconstructed: 0.05 s, docs/reconstruction.md R9).
+    """
+
+    time_constant: float = 0.05
+
+    def __post_init__(self):
+        if not (np.isfinite(self.time_constant) and self.time_constant > 0):
+            raise ValueError(f"observer.time_constant must be > 0 [s], got "
+                             f"{self.time_constant!r}")
+
+    def estimate(self, wheel_speed, brake_torque, dt, inertia, viscous, normal_force,
+                 radius):
+        """Estimate adhesion torque and coefficient from uniformly sampled records.
+
+        Parameters
+        ----------
+        wheel_speed : array_like
+            Wheel angular speed w [rad/s].
+        brake_torque : array_like
+            Brake torque T_b [N m].
+        dt : float
+            Sample interval [s].
+        inertia, viscous : float
+            Wheel inertia J [kg m^2] and viscous coefficient B [N m s].
+        normal_force : float or array_like
+            Normal force N [N].
+        radius : float
+            Wheel radius r [m].
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            ``T_a_hat`` [N m] and ``mu_hat`` [-] at each sample.
+        """
+        w = np.ascontiguousarray(wheel_speed, dtype=float)
+        tb = np.ascontiguousarray(brake_torque, dtype=float)
+        if w.shape != tb.shape or w.ndim != 1:
+            raise ValueError("wheel_speed and brake_torque must be 1-D arrays of one length")
+        ta = observer_run(w, tb, float(inertia), float(viscous), float(self.time_constant),
+                          float(dt))
+        return ta, ta / (np.asarray(normal_force, dtype=float) * radius)
