@@ -100,6 +100,9 @@ def actuator_step(buffer, k, state, command, max_torque, lag_factor, mean_factor
     size = buffer.size
     buffer[k % size] = u
     delayed = buffer[(k + 1) % size]  # written size - 1 steps ago (0 before then)
+    if lag_factor >= 1.0:  # no lag: the delayed command itself
+        state[0] = delayed
+        return delayed
     start = state[0]
     state[0] = start + lag_factor * (delayed - start)
     return start + mean_factor * (delayed - start)

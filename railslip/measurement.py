@@ -42,8 +42,11 @@ class Sensors:
 def acceleration_filter(state, measured_speed, tau, dt):
     """Advance ``s/(tau s + 1)`` by one step; return the acceleration estimate [m/s^2].
 
-    ``state[0]`` is the low-passed speed; the output is ``(v - v_lp) / tau``.
+    ``state[0]`` is the low-passed speed ``v_lp``; the output is ``(v - v_lp) / tau``
+    with ``v_lp`` taken midway through the step (the mean of its values before and
+    after), which removes the half-sample bias of a held input: a speed ramp of
+    slope ``a`` gives ``a`` to second order in ``dt / tau``.
     """
-    out = (measured_speed - state[0]) / tau
-    state[0] += -np.expm1(-dt / tau) * (measured_speed - state[0])
-    return out
+    start = state[0]
+    state[0] = start + -np.expm1(-dt / tau) * (measured_speed - start)
+    return (measured_speed - 0.5 * (start + state[0])) / tau

@@ -1,0 +1,109 @@
+"""Controllers: the ASMC's Lyapunov function, tracking, and every controller x plant pairing."""
+import numpy as np
+import pytest
+
+from railslip import paper
+from railslip.actuator import Actuator
+from railslip.adhesion import ADHESION_MODELS, get_adhesion_model
+from railslip.controllers import ASMController, PIController, get_controller
+from railslip.measurement import Sensors
+from railslip.plant import CaliperDisturbance, Vehicle
+from railslip.scenario import Scenario
+from railslip.simulation import simulate
+
+
+def nominal_scenario(dt=1e-4, mass_ratio=1.3, viscous=0.4):
+    """The plant the ASMC is derived on: no actuator dynamics, disturbance, noise or
+    running resistance, and the controller's own adhesion model; only the mass and
+    the viscous coefficient differ from the controller's nominal values."""
+    model = paper.rig_bristle_100()
+    ctrl = ASMController(design_model=model, reaching_d=0.5, rho=0.4, reaching_k=0.2,
+                         boundary_layer=0.5, adaptation_mass=2e-6, adaptation_viscous=0.5,
+                         nominal_mass=3517.0, nominal_viscous=0.25, integral_limit=0.0,
+                         reference_slip={"dry": 0.05})
+    return Scenario(controller=ctrl, adhesion=model,
+                    vehicle=Vehicle(mass=3517.0 * mass_ratio, viscous_friction=viscous,
+                                    viscous_growth=0.0, running_resistance=0.0),
+                    rail_levels={"dry": 0.3}, actuator=Actuator(0.0, 0.0, 1e5),
+                    sensors=Sensors(acceleration_time_constant=0.0),
+                    disturbance=CaliperDisturbance(ratio=0.0), normal_force=34.5e3,
+                    initial_speed=100 / 3.6, stop_speed=40 / 3.6, dt=dt, max_time=30.0)
+
+
+def test_asmc_lyapunov_function_never_grows_on_the_nominal_plant():
+    sc = nominal_scenario()
+    res = simulate(sc)
+    s = res.series
+    ctrl = sc.controller
+    theta_mass = 1 / sc.vehicle.mass - 1 / ctrl.nominal_mass
+    theta_visc = sc.vehicle.viscous_friction - ctrl.nominal_viscous
+    # V = s^2/2 + theta_tilde^T Gamma^-1 theta_tilde / 2, eq. (46)
+    V = (0.5 * s["sliding_variable"] ** 2
+         + 0.5 * (theta_mass - s["theta_mass"]) ** 2 / ctrl.adaptation_mass
+         + 0.5 * (theta_visc - s["theta_viscous"]) ** 2 / ctrl.adaptation_viscous)
+    dV = np.diff(V)
+    assert res.success
+    # s reaches the surface (the parameter error need not vanish without excitation)
+    assert abs(s["sliding_variable"][-1]) < 1e-3 * abs(s["sliding_variable"][0])
+    assert V[-1] < V[0]
+    # dV/dt = -D s^2 - K s sat(s / phi) <= 0, up to the O(dt) of the sampled loop
+    assert dV.max() <= 1e-5 * V[0]
+    # the slip reaches its reference and stays there
+    late = s["time_s"] > 10.0
+    np.testing.assert_allclose(s["slip_ratio"][late], 0.05, atol=2e-3)
+
+
+def test_asmc_adapts_towards_the_true_mass_perturbation():
+    sc = nominal_scenario(mass_ratio=1.5)
+    res = simulate(sc)
+    theta_true = 1 / sc.vehicle.mass - 1 / sc.controller.nominal_mass
+    est = res.series["theta_mass"]
+    # the estimate moves from 0 towards the true (negative) value
+    assert abs(est[-1] - theta_true) < abs(theta_true)
+
+
+def test_pi_tracks_a_constant_reference_on_the_nominal_plant():
+    sc = nominal_scenario().replace(
+        controller=PIController(design_model=paper.rig_bristle_100(), kp=400, ki=300,
+                                reference_slip={"dry": 0.05}))
+    res = simulate(sc)
+    # integral action removes the steady error: it shrinks monotonically to ~1 %
+    err = np.abs(res.series["slip_ratio"] - 0.05)
+    late = res.series["time_s"] > 15.0
+    assert err[late].max() < 1e-3
+    assert err[-1] < err[res.series["time_s"] > 10.0][0]
+
+
+@pytest.mark.parametrize("controller", ["pi", "asmc"])
+@pytest.mark.parametrize("plant", sorted(ADHESION_MODELS))
+@pytest.mark.parametrize("design", ["beam", "bristle"])
+def test_any_controller_runs_against_any_plant(controller, plant, design):
+    model = get_adhesion_model(plant)
+    ctrl = get_controller(controller, design_model=design, reference_slip={"dry": 0.05})
+    sc = Scenario(controller=ctrl, adhesion=model, rail_levels={"dry": 0.5},
+                  initial_speed=60 / 3.6, max_time=120.0)
+    res = simulate(sc, record=True)
+    assert res.success, res.message
+    assert all(np.all(np.isfinite(v)) for v in res.series.values())
+    assert 0 < res.metrics["braking_distance_m"] < 2000
+
+
+def test_reference_slip_defaults_to_the_design_peak():
+    beam = paper.design_model("beam")
+    ctrl = PIController(design_model=beam)
+    refs = ctrl.reference_slips({"dry": 1.0, "wet": 0.5}, 100 / 3.6, 34.5e3)
+    assert refs["dry"] == pytest.approx(beam.peak(100 / 3.6, 1.0)[0])
+    assert refs["wet"] == pytest.approx(beam.peak(100 / 3.6, 0.5)[0])
+    assert refs["wet"] < refs["dry"]
+
+
+@pytest.mark.parametrize("bad", [{"reference_slip": {"dry": 1.2}}, {"reference_slip": {"dry": 0}},
+                                 {"kp": -1.0}])
+def test_bad_controller_settings_are_refused(bad):
+    with pytest.raises(ValueError):
+        PIController(design_model="beam", **bad)
+
+
+def test_unknown_controller_lists_choices():
+    with pytest.raises(ValueError, match="asmc"):
+        get_controller("bang-bang", design_model="beam")

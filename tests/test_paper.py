@@ -1,0 +1,78 @@
+"""The reconstructed values are reproducible from their stated derivations."""
+import numpy as np
+import pytest
+from scipy.optimize import brentq, least_squares
+
+from railslip import paper
+from railslip.adhesion import BristleModel
+from railslip.calibration import calibrate_dry_level
+from railslip.design import asmc_loop, margins, pi_loop
+
+V = 100 / 3.6
+
+
+def test_bristle_100_is_the_least_squares_fit_to_the_rig_beam():
+    beam = paper.rig_beam(100.0)
+    lam = np.linspace(0.01, 0.5, 50)
+    target = beam.steady_state(lam, V)
+
+    def residual(x):
+        c, beta, gamma = x
+        model = BristleModel(stiffness=paper.BRISTLE_RENEWAL / c, beta=beta, gamma=gamma,
+                             renewal=paper.BRISTLE_RENEWAL)
+        return model.steady_state(lam, V) - target
+
+    fit = least_squares(residual, [0.1, 2.0, 0.1], bounds=([1e-4, 0.1, 0], [1, 50, 10]))
+    stored = paper.BRISTLE_100
+    assert paper.BRISTLE_RENEWAL / fit.x[0] == pytest.approx(stored["stiffness"], rel=1e-3)
+    assert fit.x[1] == pytest.approx(stored["beta"], rel=1e-3)
+    assert fit.x[2] == pytest.approx(stored["gamma"], rel=1e-3)
+    assert np.abs(fit.fun).max() < 0.01  # the two models agree within 0.01 in mu
+
+
+def test_wet_ratio_halves_the_plant_peak():
+    plant = paper.rig_bristle_100()
+    dry = plant.peak(V, paper.SECTION7_DRY_LEVEL)[1]
+    wet = plant.peak(V, paper.SECTION7_DRY_LEVEL * paper.SECTION7_WET_RATIO)[1]
+    assert wet / dry == pytest.approx(0.5, abs=2e-3)
+
+
+def test_mu_max_140_follows_the_trend_of_the_published_values():
+    # c / (v0 + d) through the three published points, extrapolated to 140 km/h
+    v = np.array([30.0, 60.0, 100.0])
+    mu = np.array([paper.MU_MAX[x] for x in v])
+    A = np.column_stack([np.ones(3), -mu])
+    c, d = np.linalg.lstsq(A, mu * v, rcond=None)[0]
+    assert c / (140 + d) == pytest.approx(paper.MU_MAX[140.0], abs=2e-3)
+
+
+def test_section7_dry_level_is_the_pi_beam_calibration():
+    level, residual = calibrate_dry_level()
+    assert level == pytest.approx(paper.SECTION7_DRY_LEVEL, abs=5e-4)
+    assert residual < 2e-3  # distance and time each within ~3 % of Table 5
+
+
+def test_printed_asmc_gains_read_as_si_destabilise_the_loop():
+    _, pm = margins(lambda w: asmc_loop(w, **paper.ASMC_PRINTED))
+    assert pm < 0
+
+
+def test_asmc_gains_keep_the_printed_ratio_and_a_45_degree_margin():
+    g = paper.ASMC_GAINS
+    assert g["rho"] / g["reaching_d"] == pytest.approx(1.65 / 1.62, rel=1e-2)
+    _, pm = margins(lambda w: asmc_loop(w, g["reaching_d"], g["rho"], g["reaching_k"],
+                                        g["boundary_layer"]))
+    assert pm == pytest.approx(45.0, abs=0.5)
+
+
+@pytest.mark.parametrize("design", ["beam", "bristle"])
+def test_printed_pi_gains_are_stable_in_si(design):
+    kp, ki = paper.PI_GAINS[design]
+    _, pm = margins(lambda w: pi_loop(w, kp, ki))
+    assert pm > 0
+
+
+def test_table5_is_the_published_table():
+    assert paper.TABLE5[("asmc", "bristle")] == {"braking_distance_m": 581.0,
+                                                 "braking_time_s": 50.7}
+    assert len(paper.TABLE5) == 4
