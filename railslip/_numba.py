@@ -45,3 +45,8 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 def kernel(func):
     """Compile ``func`` as a no-Python, cached numba kernel."""
     return _njit(cache=True, fastmath=False, nogil=True)(func)
+
+
+def parallel_kernel(func):
+    """Compile ``func`` as a cached numba kernel whose ``prange`` loops run on all threads."""
+    return _njit(cache=True, fastmath=False, nogil=True, parallel=True)(func)
