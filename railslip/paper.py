@@ -43,6 +43,22 @@ def rig_beam(v0_kmh=100.0):
 BRISTLE_100 = dict(stiffness=355.67, beta=1.98259, gamma=0.204677, renewal=BRISTLE_RENEWAL)
 
 
+# derived (identification): the same fit, one per initial braking speed v0, over slip
+# 0.01-0.5 at v0 with kappa = BRISTLE_RENEWAL fixed; the "bristle" truth of the virtual
+# rig (railslip.rig); tests/test_rig.py re-fits them. BRISTLE_FITS[100] is BRISTLE_100.
+BRISTLE_FITS = {
+    30.0: dict(stiffness=324.980, beta=1.26488, gamma=0.359303, renewal=BRISTLE_RENEWAL),
+    60.0: dict(stiffness=338.909, beta=1.56244, gamma=0.241652, renewal=BRISTLE_RENEWAL),
+    100.0: BRISTLE_100,
+    140.0: dict(stiffness=368.442, beta=2.39462, gamma=0.199869, renewal=BRISTLE_RENEWAL),
+}
+
+
+def rig_bristle(v0_kmh=100.0):
+    """Bristle model of the rig rail at initial braking speed ``v0_kmh`` (derived, R4)."""
+    return BristleModel(**BRISTLE_FITS[float(v0_kmh)])
+
+
 def rig_bristle_100():
     """Bristle model of the rig rail at 100 km/h, fitted to :func:`rig_beam` (R4)."""
     return BristleModel(**BRISTLE_100)

@@ -1,7 +1,9 @@
-"""Wheel-slip controllers behind one interface (PI and adaptive sliding mode)."""
+"""Wheel-slip controllers behind one interface (PI and adaptive sliding mode), and the
+rig's open-loop brake ramp."""
 from .asmc import ASMController
 from .base import CONTROLLERS, Controller, get_controller, register
 from .pi import PIController
+from .ramp import RampBrake
 
-__all__ = ["ASMController", "CONTROLLERS", "Controller", "PIController", "get_controller",
-           "register"]
+__all__ = ["ASMController", "CONTROLLERS", "Controller", "PIController", "RampBrake",
+           "get_controller", "register"]

@@ -2,6 +2,7 @@
 from .._numba import kernel
 from .asmc import ASMC, asmc_step
 from .pi import PI, pi_step
+from .ramp import RAMP, ramp_step
 
 
 @kernel
@@ -15,5 +16,7 @@ def controller_step(kind, p, state, adh_kind, adh_p, dt, speed, wheel_speed, acc
     if kind == PI:
         error = slip_ref * speed - (speed - radius * wheel_speed)
         return pi_step(p, state, error, dt, max_torque), error, 0.0
+    if kind == RAMP:
+        return ramp_step(p, state, dt, speed, wheel_speed, radius, max_torque), 0.0, 0.0
     return asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration,
                      slip_ref, rail_level, max_torque)
