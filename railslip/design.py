@@ -6,9 +6,12 @@ Around an operating point the slip velocity obeys, from eqs. (3)-(4),
 ``G_a(s) = exp(-T_dead s) / (T_lag s + 1)``. Loop transfer functions:
 
 * PI: ``L = G_a(s) (r/J)(K_p + K_i/s) / (s + k_a)``;
-* ASMC: its equivalent control cancels ``k_a`` and the ``r/J`` gain, leaving
-  ``L = G_a(s) (D_eff + rho + D_eff rho / s) / s`` with ``D_eff = D + K / phi_b``
-  (the boundary layer acts as extra proportional gain).
+* ASMC: its equivalent control feeds the modelled adhesion torque forward, so
+  the adhesion's damping is cancelled at the frequencies the actuator passes
+  and remains above them:
+  ``L = G_a(s) (D_eff + rho + D_eff rho / s) / (s + k_a (1 - G_a(s)))`` with
+  ``D_eff = D + K / phi_b`` (the boundary layer acts as extra proportional gain).
+  At the peak of the adhesion curve ``k_a = 0`` and ``L`` is the worst case.
 
 These are the usual crossover / phase-margin checks an engineer does by hand;
 docs/reconstruction.md (R8) uses them to decide the gains.
@@ -30,11 +33,22 @@ def pi_loop(omega, kp, ki, radius=0.43, inertia=60.0, natural_damping=0.0, **act
             / (s + natural_damping))
 
 
-def asmc_loop(omega, reaching_d, rho, reaching_k=0.0, boundary_layer=0.0, **actuator):
+def asmc_loop(omega, reaching_d, rho, reaching_k=0.0, boundary_layer=0.0, natural_damping=0.0,
+              **actuator):
     """Loop transfer function of the linearised ASMC slip loop at ``omega`` [rad/s]."""
     s = 1j * np.asarray(omega, float)
     d_eff = reaching_d + (reaching_k / boundary_layer if boundary_layer > 0 else 0.0)
-    return actuator_response(omega, **actuator) * (d_eff + rho + d_eff * rho / s) / s
+    ga = actuator_response(omega, **actuator)
+    return ga * (d_eff + rho + d_eff * rho / s) / (s + natural_damping * (1.0 - ga))
+
+
+def natural_damping(model, slip_ratio, speed, rail_level=1.0, normal_force=34.5e3, mass=3517.0,
+                    radius=0.43, inertia=60.0):
+    """k_a = (r^2/J + 1/M) N dmu/dsigma [1/s] of a model's steady curve at an operating point."""
+    h = 1e-6
+    slope = (model.steady_state(slip_ratio + h, speed, rail_level, normal_force)
+             - model.steady_state(slip_ratio - h, speed, rail_level, normal_force)) / (2 * h)
+    return float((radius ** 2 / inertia + 1.0 / mass) * normal_force * slope / speed)
 
 
 def margins(loop, omega_max=100.0):

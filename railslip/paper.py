@@ -75,11 +75,11 @@ SECTION7_RANDOM_FORCE_STD = 200.0       # reconstructed, R7 [N]
 SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
 
 PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}   # paper, Table 4 (SI, R8)
-ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)  # paper, Table 4 (read as 1/s: unstable, R8)
-ASMC_GAINS = dict(reaching_d=0.2663, rho=0.2712,   # derived, R8: printed ratio, 45 deg margin
+ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)  # paper, Table 4 (units garbled; read as 1/s)
+ASMC_GAINS = dict(**ASMC_PRINTED,                                # paper, Table 4 (SI, R8)
                   reaching_k=0.3, boundary_layer=1.0,            # reconstructed, R8
                   adaptation_mass=1e-7, adaptation_viscous=0.2,  # reconstructed, R8
-                  integral_limit=0.5)                            # reconstructed, R8
+                  integral_limit=0.0)                            # paper: no anti-windup
 
 
 def design_model(name):

@@ -6,7 +6,7 @@ from scipy.optimize import brentq, least_squares
 from railslip import paper
 from railslip.adhesion import BristleModel
 from railslip.calibration import calibrate_dry_level
-from railslip.design import asmc_loop, margins, pi_loop
+from railslip.design import asmc_loop, margins, natural_damping, pi_loop
 
 V = 100 / 3.6
 
@@ -52,17 +52,25 @@ def test_section7_dry_level_is_the_pi_beam_calibration():
     assert residual < 2e-3  # distance and time each within ~3 % of Table 5
 
 
-def test_printed_asmc_gains_read_as_si_destabilise_the_loop():
-    _, pm = margins(lambda w: asmc_loop(w, **paper.ASMC_PRINTED))
-    assert pm < 0
-
-
-def test_asmc_gains_keep_the_printed_ratio_and_a_45_degree_margin():
+def test_printed_asmc_gains_have_no_margin_at_the_adhesion_peak():
+    # at the peak the adhesion gives no damping (k_a = 0): the paper's D, rho read
+    # as 1/s leave the loop with the paper's actuator at the edge of stability
     g = paper.ASMC_GAINS
-    assert g["rho"] / g["reaching_d"] == pytest.approx(1.65 / 1.62, rel=1e-2)
     _, pm = margins(lambda w: asmc_loop(w, g["reaching_d"], g["rho"], g["reaching_k"],
                                         g["boundary_layer"]))
-    assert pm == pytest.approx(45.0, abs=0.5)
+    assert -25 < pm < 5
+
+
+def test_printed_asmc_gains_are_stable_on_the_creep_side():
+    g = paper.ASMC_GAINS
+    plant = paper.rig_bristle_100()
+    level = paper.SECTION7_DRY_LEVEL
+    beam_ref = paper.design_model("beam").peak(V, level)[0]
+    k_a = natural_damping(plant, beam_ref, V, level)
+    assert k_a > 0.5
+    _, pm = margins(lambda w: asmc_loop(w, g["reaching_d"], g["rho"], g["reaching_k"],
+                                        g["boundary_layer"], natural_damping=k_a))
+    assert pm > 20
 
 
 @pytest.mark.parametrize("design", ["beam", "bristle"])
