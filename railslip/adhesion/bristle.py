@@ -47,9 +47,10 @@ class BristleModel(AdhesionModel):
         ``0`` gives the paper's eq. (22) as printed.
     """
 
-    stiffness: float = 1.19e3
-    beta: float = 2.70
-    gamma: float = 0.1274
+    # defaults: the rig rail at 100 km/h (docs/reconstruction.md R4, derived)
+    stiffness: float = 355.67
+    beta: float = 1.98259
+    gamma: float = 0.204677
     renewal: float = 100.0
 
     kind = BRISTLE

@@ -37,7 +37,8 @@ class DahlModel(AdhesionModel):
         Rolling-contact renewal kappa [1/m] (0 = the paper's eq. 11).
     """
 
-    stiffness: float = 1.19e3
+    # illustrative defaults of the magnitude of the rig rail (reconstructed)
+    stiffness: float = 355.67
     coulomb: float = 0.2
     renewal: float = 0.0
 

@@ -50,7 +50,8 @@ class LuGreModel(AdhesionModel):
         Rolling-contact renewal kappa [1/m].
     """
 
-    stiffness: float = 1.19e3
+    # illustrative defaults of the magnitude of the rig rail (reconstructed)
+    stiffness: float = 355.67
     damping: float = 0.0
     viscous: float = 0.0
     coulomb: float = 0.16
