@@ -9,6 +9,7 @@ import sys
 import time
 
 import click
+import numpy as np
 
 DT_HELP = "control sample and integration step [s]; the actuator dead time (0.15 s) must be a whole number of steps"
 
@@ -48,7 +49,7 @@ def main():
     """
 
 
-@main.command()
+@main.command(short_help="Reproduce the paper's Section 7 study (Table 5, Figs. 17-21).")
 @click.option("--out", "out_dir", default="results", show_default=True,
               type=click.Path(file_okay=False), help="folder for tables, time series and figures")
 @click.option("--dt", default=1e-3, show_default=True, type=float, help=DT_HELP)
@@ -102,7 +103,7 @@ def _print_table5(con, rows, reldiff):
     con.print(table)
 
 
-@main.command()
+@main.command(short_help="Run one case defined in a TOML file.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="folder for the metrics, time series and figure")
@@ -159,6 +160,321 @@ def simulate(config, out_dir, dt, seed, no_plots):
     con.print(f"wrote results to {out_dir}/")
     if not result.success:
         sys.exit(1)
+
+
+
+# ---------------------------------------------------------------- identification (issue #3)
+@main.command()
+@click.option("--v0", "v0", required=True, type=float,
+              help="initial braking velocity [km/h]: 30, 60, 100 or 140 (the rig's truth "
+                   "tables, Table 2)")
+@click.option("--out", "out_csv", required=True, type=click.Path(dir_okay=False),
+              help="CSV of the measured signals; the sidecar OUT.json (same name, .json) "
+                   "gets the true model, its parameters and the noise")
+@click.option("--truth", type=click.Choice(["bristle", "beam"]), default="bristle",
+              show_default=True,
+              help="adhesion model of the rig rail: the bristle fit at v0 (paper.rig_bristle) "
+                   "or the beam model of Table 2 (paper.rig_beam)")
+@click.option("--noise", "noise_scale", default=1.0, show_default=True, type=float,
+              help="measurement noise as a multiple of the default levels (speed 0.03 m/s, "
+                   "wheel speed 0.03 rad/s, brake torque 20 N m, wheel load 150 N); 0 = none")
+@click.option("--speed-noise", type=float, default=None, help="std of the speed noise [m/s]")
+@click.option("--wheel-speed-noise", type=float, default=None,
+              help="std of the wheel-speed noise [rad/s]")
+@click.option("--torque-noise", type=float, default=None, help="std of the brake-torque noise [N m]")
+@click.option("--load-noise", type=float, default=None, help="std of the wheel-load noise [N]")
+@click.option("--sample-rate", default=1000.0, show_default=True, type=float,
+              help="logger sample rate [Hz]; 1/rate must be a whole number of 0.1 ms steps")
+@click.option("--ramp-rate", default=None, type=float,
+              help="brake-torque ramp rate [N m/s] (default 4800: 50 %% slip about 1.55 s "
+                   "after the ramp starts, as in Fig. 12)")
+@click.option("--brake-start", default=None, type=float,
+              help="time the brake ramp starts [s] (default 4.5, Fig. 12)")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+              help="seed of the measurement noise")
+def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_noise,
+        load_noise, sample_rate, ramp_rate, brake_start, seed):
+    """Run the virtual brake test rig (Sec. 5, Figs. 10-12, Table 1) once.
+
+    A braked wheel (J = 60 kg m^2, r = 0.43 m, B = 0.25 N m s, load 34.5 kN) rolls on
+    a rail wheel whose flywheels emulate the 3517 kg per wheel of the vehicle. It
+    rolls, then the brake torque rises along a ramp until the slip exceeds 50 %,
+    when the brake is released and the wheel spins back up. Writes the measured
+    signals (columns time_s, brake_torque_Nm, normal_force_N, wheel_speed_rad_s,
+    speed_m_s; noisy, at the sample rate) to OUT and the truth to OUT.json.
+
+    Example: railslip rig --v0 100 --out rig100.csv
+    """
+    from .rig import RigNoise, RigSetup, run_rig
+
+    try:
+        base = RigNoise()
+        if not (noise_scale >= 0):
+            raise ValueError(f"--noise must be >= 0, got {noise_scale}")
+        noise = base.scaled(noise_scale)
+        noise = RigNoise(speed=noise.speed if speed_noise is None else speed_noise,
+                         wheel_speed=noise.wheel_speed if wheel_speed_noise is None
+                         else wheel_speed_noise,
+                         brake_torque=noise.brake_torque if torque_noise is None
+                         else torque_noise,
+                         normal_force=noise.normal_force if load_noise is None else load_noise)
+        options = dict(initial_speed_kmh=v0, truth=truth, noise=noise, sample_rate=sample_rate,
+                       seed=seed)
+        if ramp_rate is not None:
+            options["ramp_rate"] = ramp_rate
+        if brake_start is not None:
+            options["brake_start"] = brake_start
+        setup = RigSetup(**options)
+    except (ValueError, TypeError) as exc:
+        raise UserError(str(exc)) from None
+    folder = os.path.dirname(os.path.abspath(out_csv))
+    if not os.path.isdir(folder):
+        raise UserError(f"--out: folder {folder} does not exist")
+    record = run_rig(setup)
+    csv_path, json_path = record.write(out_csv)
+    con = _console()
+    if not np.isfinite(record.release_time):
+        con.print("warning: the slip never reached the release threshold (the ramp hit the "
+                  "torque limit first)")
+    con.print(f"rig v0 = {v0:g} km/h, truth {truth}: released at "
+              f"{record.release_time:.3f} s, {record.measured['time_s'].size} samples")
+    con.print(f"wrote {csv_path} and {json_path}")
+
+
+@main.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--model", "models", multiple=True, default=("beam", "bristle"),
+              show_default=True,
+              type=click.Choice(["beam", "bristle", "lugre", "dahl", "all"]),
+              help="model(s) to fit; repeat the option for several, 'all' for the four")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="folder for params.json, fit_errors.csv, TOML snippets and figures")
+@click.option("--column", "columns", multiple=True, metavar="QUANTITY=NAME",
+              help="column holding a quantity (time, brake_torque, normal_force, "
+                   "wheel_speed, speed), e.g. --column speed=v_kmh; repeatable")
+@click.option("--unit", "units", multiple=True, metavar="QUANTITY=UNIT",
+              help="unit of a quantity: time s|ms, brake_torque 'N m'|'kN m', normal_force "
+                   "N|kN, wheel_speed rad/s|rpm|m/s|km/h (circumferential), speed m/s|km/h; "
+                   "e.g. --unit speed=km/h; repeatable")
+@click.option("--mapping", "mapping_file", type=click.Path(dir_okay=False), default=None,
+              help="TOML or JSON file with [columns] and [units] tables (options override it)")
+@click.option("--wheel-inertia", default=60.0, show_default=True, type=float,
+              help="inertia J of the braked wheel [kg m^2]")
+@click.option("--wheel-radius", default=0.43, show_default=True, type=float,
+              help="radius r of the braked wheel [m]")
+@click.option("--viscous", default=0.25, show_default=True, type=float,
+              help="viscous friction torque coefficient B [N m s] (Table 1)")
+@click.option("--tau", default=0.05, show_default=True, type=float,
+              help="time constant of the adhesion-torque observer's low-pass, eq. (27) [s]")
+@click.option("--bin-width", default=0.01, show_default=True, type=float,
+              help="slip-bin width of the experimental mean curve")
+@click.option("--max-slip", default=0.5, show_default=True, type=float,
+              help="top of the fitted slip range")
+@click.option("--min-slip", default=0.1, show_default=True, type=float,
+              help="a record whose slip never reaches this is refused (the wheel never slips)")
+@click.option("--max-evaluations", default=2000, show_default=True, type=click.IntRange(min=1),
+              help="function evaluations allowed per least-squares start")
+@click.option("--no-plots", is_flag=True, help="skip the PNG figures")
+def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia, wheel_radius,
+             viscous, tau, bin_width, max_slip, min_slip, max_evaluations, no_plots):
+    """Identify adhesion models from brake-test records (Secs. 4-5, Figs. 13-15, Table 3).
+
+    Each FILE is one braking test at one initial braking velocity v0 (read from the
+    speed before the brake is applied). The adhesion-torque observer, eqs.
+    (25)-(29), gives mu_hat against the slip ratio; the mean curve in slip bins
+    is fitted by each model (bounded least squares), and each parameter is fitted
+    against v0 across the files (eqs. 30-32; mu_max(v0) = c/(v0 + d)).
+
+    Writes into OUT: params.json (parameters, standard deviations, errors, speed
+    dependence), fit_errors.csv (Table 3: a row per model, a column per v0),
+    mean_curves.csv, residuals.csv, adhesion_<model>_<v0>.toml (an [adhesion]
+    table for 'railslip simulate'), fig13_fits.png, fig14_curves_beam.png,
+    fig15_curves_bristle.png. A bad file stops everything before anything is
+    written (exit code 2); a fit that does not converge is reported as such
+    (exit code 1).
+
+    Example: railslip identify rig30.csv rig60.csv rig100.csv rig140.csv --model all --out fit
+    """
+    from .identification import ColumnMapping, RecordError, identify as run_identify, \
+        write_outputs
+    from .identification.fitting import MODEL_NAMES
+
+    chosen = list(MODEL_NAMES) if "all" in models else list(dict.fromkeys(models))
+    for name, value in (("--wheel-inertia", wheel_inertia), ("--wheel-radius", wheel_radius),
+                        ("--tau", tau), ("--bin-width", bin_width), ("--max-slip", max_slip),
+                        ("--min-slip", min_slip)):
+        if not (np.isfinite(value) and value > 0):
+            raise UserError(f"{name}: must be > 0, got {value}")
+    if not (np.isfinite(viscous) and viscous >= 0):
+        raise UserError(f"--viscous: must be >= 0, got {viscous}")
+    if not max_slip < 1:
+        raise UserError(f"--max-slip: must be < 1, got {max_slip}")
+    if bin_width * 8 > max_slip:
+        raise UserError(f"--bin-width: at most max-slip / 8 = {max_slip / 8:g}, got {bin_width}")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise UserError(f"--out: {out_dir} exists and is not a folder")
+    try:
+        mapping = ColumnMapping.from_options(columns, units, mapping_file)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    try:
+        result = run_identify(files, chosen, mapping, wheel_inertia=wheel_inertia,
+                              viscous_friction=viscous, wheel_radius=wheel_radius,
+                              time_constant=tau, bin_width=bin_width, max_slip=max_slip,
+                              min_slip=min_slip, max_evaluations=max_evaluations)
+    except RecordError as exc:
+        raise UserError(str(exc)) from None
+    write_outputs(result, out_dir, plots=not no_plots)
+    from rich.table import Table
+
+    con = _console()
+    for rec in result.records:
+        for note in rec.settings["notes"]:
+            con.print(f"note: {rec.path}: {note}")
+    table = Table(title="Table 3: mean absolute error of mu against the experimental mean curve")
+    table.add_column("model")
+    for lab in result.labels:
+        table.add_column(f"{lab} km/h", justify="right")
+    table.add_column("mean", justify="right")
+    for model, row in result.table3().items():
+        table.add_row(model, *[f"{row[lab]:.4f}" if np.isfinite(row[lab]) else "failed"
+                               for lab in result.labels],
+                      f"{row['mean']:.4f}" if np.isfinite(row["mean"]) else "-")
+    con.print(table)
+    peaks = Table(title="mu_max (beam: parameter; others: peak of the steady curve at v0)")
+    peaks.add_column("model")
+    for lab in result.labels:
+        peaks.add_column(f"{lab} km/h", justify="right")
+    for model, fits in result.fits.items():
+        peaks.add_row(model, *[f"{f.mu_max:.4f}" if f.converged else "failed" for f in fits])
+    con.print(peaks)
+    failed = [(m, lab, f.message) for m, fits in result.fits.items()
+              for lab, f in zip(result.labels, fits) if not f.converged]
+    for m, lab, msg in failed:
+        con.print(f"warning: the {m} fit at {lab} km/h did not converge ({msg}); no "
+                  f"parameters reported")
+    for m, fits in result.fits.items():
+        for lab, f in zip(result.labels, fits):
+            if f.converged and f.at_bounds:
+                con.print(f"note: {m} at {lab} km/h: {', '.join(f.at_bounds)} on a bound")
+    con.print(f"wrote results to {out_dir}/")
+    if failed:
+        sys.exit(1)
+
+SWEEP_EPILOG = """\b
+Examples:
+  railslip sweep examples/sweep-mc.toml --out results/mc.parquet
+  railslip sweep examples/sweep-grid.toml --out results/grid.parquet --workers 2
+  railslip sweep spec.toml --out r.parquet --scheduler tcp://10.0.0.5:8786
+"""
+
+
+@main.command(epilog=SWEEP_EPILOG)
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--out", required=True, type=click.Path(dir_okay=False),
+              help="Parquet file of the results, one row per run (OUT.parts/ holds the "
+                   "finished chunks while the sweep runs)")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="local threads [default: all cores]; ignored with --scheduler")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="run on a Dask distributed cluster, e.g. tcp://HOST:8786")
+@click.option("--chunk-size", type=click.IntRange(min=1), default=None,
+              help="runs per chunk written [default: the spec's chunk_size or 100]")
+@click.option("--figures", "fig_dir", default=None, type=click.Path(file_okay=False),
+              help="folder for distributions.png (and heatmap.png for a 2-D grid) "
+                   "[default: OUT without .parquet, plus -figures]")
+@click.option("--no-plots", is_flag=True, help="skip the figures")
+@click.option("--overwrite", is_flag=True,
+              help="discard results of a different sweep found at OUT")
+@click.option("--quiet", is_flag=True, help="no progress bar and no summary tables")
+def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrite, quiet):
+    """Run a grid and/or Monte-Carlo sweep defined in SPEC (TOML; docs/sweeps.md).
+
+    SPEC holds a base configuration (a [base] table, exactly what a 'railslip
+    simulate' file holds) and axes over any of its parameters: [[grid]] tables
+    (parameter, values; their Cartesian product) and [[monte_carlo]] tables
+    (parameter, distribution and its parameters; 'runs' samples per grid point).
+    The whole spec is checked before anything runs or is written.
+
+    Writes OUT (Parquet, one row per run: its inputs, status, error message and
+    every metric), OUT's stem + .summary.csv (mean, p5, p50, p95 of each metric
+    per group, i.e. per grid point) and + .spec.json, and the figures; prints the
+    summary. Finished chunks are kept, so the same command run again after an
+    interruption computes only the missing runs. Runs that fail (NaN state,
+    max_time reached, a parameter combination that cannot be built) are rows
+    with their status and error; they do not stop the sweep.
+    """
+    from .sweep import (SpecError, StoreError, load_spec, print_summary, run_sweep,
+                        summarize, write_figures, write_provenance)
+
+    if not str(out).endswith(".parquet"):
+        raise UserError(f"--out: must be a .parquet file, got {out!r}")
+    try:
+        plan = load_spec(spec)
+    except SpecError as exc:
+        raise UserError(str(exc)) from None
+    con = _console()
+    folder = os.path.dirname(os.path.abspath(out))
+    os.makedirs(folder, exist_ok=True)
+    where = scheduler or f"{workers or 'all'} local core(s)"
+    if not quiet:
+        con.print(f"sweep {plan.name!r}: {plan.total} runs ({plan.n_groups} group(s) x "
+                  f"{plan.runs_per_group}) on {where}")
+    progress_cb, progress = None, None
+    if not quiet:
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
+                                   TextColumn, TimeElapsedColumn, TimeRemainingColumn)
+        from rich.text import Text
+
+        class RateColumn(ProgressColumn):
+            def render(self, task):
+                speed = task.finished_speed or task.speed
+                return Text(f"{speed:.1f} runs/s" if speed else "- runs/s")
+
+        progress = Progress(TextColumn("runs"), BarColumn(), MofNCompleteColumn(),
+                            RateColumn(), TextColumn("elapsed"), TimeElapsedColumn(),
+                            TextColumn("ETA"), TimeRemainingColumn(), console=con,
+                            transient=False)
+        task = progress.add_task("sweep", total=plan.total)
+        state = {"first": True}
+
+        def progress_cb(done, total):
+            if state["first"]:  # runs already stored count as done, not towards the rate
+                progress.update(task, completed=0, total=total - done)
+                state["offset"], state["first"] = done, False
+                return
+            progress.update(task, completed=done - state["offset"])
+
+        progress.start()
+    try:
+        outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler,
+                            chunk_size=chunk_size, overwrite=overwrite, progress=progress_cb)
+    except StoreError as exc:
+        raise UserError(str(exc)) from None
+    except OSError as exc:
+        if scheduler and "connect" in str(exc).lower() or "Timed out" in str(exc):
+            raise UserError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
+        raise
+    finally:
+        if progress is not None:
+            progress.stop()
+    stem = os.path.splitext(out)[0]
+    summary = summarize(plan, outcome.results)
+    summary.to_csv(stem + ".summary.csv", index=False, float_format="%.6g")
+    write_provenance(plan, out)
+    figures = []
+    if not no_plots:
+        figures = write_figures(plan, outcome.results, fig_dir or stem + "-figures")
+    if not quiet:
+        print_summary(con, plan, summary, outcome.counts)
+    steps = float(outcome.results["steps"].fillna(0).sum())
+    con.print(f"{outcome.computed} run(s) computed, {outcome.skipped} already stored, in "
+              f"{outcome.wall_s:.1f} s; wrote {out}, {stem}.summary.csv"
+              + (f" and {len(figures)} figure(s)" if figures else ""))
+    if outcome.computed and not quiet:
+        con.print(f"({steps / max(outcome.wall_s, 1e-9):.3g} simulated steps/s over the "
+                  "whole sweep, including the runs found stored)" if outcome.skipped else
+                  f"({steps / max(outcome.wall_s, 1e-9):.3g} simulated steps/s)")
 
 
 if __name__ == "__main__":  # pragma: no cover

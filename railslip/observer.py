@@ -44,6 +44,38 @@ def observer_run(wheel_speed, brake_torque, inertia, viscous, tau, dt):
     return out
 
 
+@kernel
+def observer_run_linear(wheel_speed, brake_torque, inertia, viscous, tau, dt):
+    """Offline observer for records sampled from continuous signals [N m].
+
+    The same filter as :func:`observer_run`, discretised exactly for inputs that
+    vary *linearly* between samples (first-order hold) instead of being held:
+    with ``e = exp(-dt/tau)`` and ``u = (B - J/tau) w + T_b``::
+
+        x[k+1] = e x[k] + (1 - e) u[k] + (u[k+1] - u[k]) (dt - tau (1 - e)) / dt
+
+    and ``T_a_hat[k] = (J/tau) w[k] + x[k]``. The held form lags the direct term
+    ``(J/tau) w`` by half a sample, a bias of about ``(J/tau)(dt/2) dw/dt`` in
+    ``T_a_hat`` on logged data (about 36 N m at 1 kHz while the wheel locks); this
+    form has none.
+    """
+    n = wheel_speed.size
+    out = np.empty(n)
+    if n == 0:
+        return out
+    e = np.exp(-dt / tau)
+    ramp = (dt - tau * (1.0 - e)) / dt
+    u_prev = (viscous - inertia / tau) * wheel_speed[0] + brake_torque[0]
+    x = u_prev  # at rest: the filter starts on its input
+    out[0] = inertia / tau * wheel_speed[0] + x
+    for k in range(1, n):
+        u = (viscous - inertia / tau) * wheel_speed[k] + brake_torque[k]
+        x = e * x + (1.0 - e) * u_prev + (u - u_prev) * ramp
+        out[k] = inertia / tau * wheel_speed[k] + x
+        u_prev = u
+    return out
+
+
 @dataclass(frozen=True)
 class AdhesionObserver:
     """Adhesion-torque observer of eqs. (25)-(29).
@@ -62,7 +94,7 @@ class AdhesionObserver:
                              f"{self.time_constant!r}")
 
     def estimate(self, wheel_speed, brake_torque, dt, inertia, viscous, normal_force,
-                 radius):
+                 radius, hold="zero"):
         """Estimate adhesion torque and coefficient from uniformly sampled records.
 
         Parameters
@@ -79,6 +111,10 @@ class AdhesionObserver:
             Normal force N [N].
         radius : float
             Wheel radius r [m].
+        hold : {"zero", "linear"}
+            How inputs behave between samples: ``"zero"`` held (the online
+            observer's discretisation, exact on the loop's own samples) or
+            ``"linear"`` (:func:`observer_run_linear`, for logged continuous signals).
 
         Returns
         -------
@@ -89,6 +125,8 @@ class AdhesionObserver:
         tb = np.ascontiguousarray(brake_torque, dtype=float)
         if w.shape != tb.shape or w.ndim != 1:
             raise ValueError("wheel_speed and brake_torque must be 1-D arrays of one length")
-        ta = observer_run(w, tb, float(inertia), float(viscous), float(self.time_constant),
-                          float(dt))
+        if hold not in ("zero", "linear"):
+            raise ValueError(f"hold must be 'zero' or 'linear', got {hold!r}")
+        run = observer_run if hold == "zero" else observer_run_linear
+        ta = run(w, tb, float(inertia), float(viscous), float(self.time_constant), float(dt))
         return ta, ta / (np.asarray(normal_force, dtype=float) * radius)
