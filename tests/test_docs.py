@@ -1,0 +1,39 @@
+"""The documentation's code runs and the references are current."""
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+from railslip.config import load_config
+
+ROOT = os.path.join(os.path.dirname(__file__), os.pardir)
+
+
+def _python_blocks(path):
+    with open(os.path.join(ROOT, path)) as fh:
+        return re.findall(r"```python\n(.*?)```", fh.read(), re.S)
+
+
+@pytest.mark.parametrize("path", ["README.md", "docs/api.md"])
+def test_python_examples_run(path, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    for block in _python_blocks(path):
+        exec(compile(block, path, "exec"), {})
+
+
+def test_cli_reference_is_current():
+    res = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "make_cli_docs.py"),
+                          "--check"], capture_output=True, text=True)
+    assert res.returncode == 0, "docs/cli.md is stale: run python scripts/make_cli_docs.py"
+
+
+@pytest.mark.parametrize("name", sorted(f for f in os.listdir(os.path.join(ROOT, "examples"))
+                                        if f.startswith("simulate-") and f.endswith(".toml")))
+def test_examples_parse(name):
+    sc = load_config(os.path.join(ROOT, "examples", name))
+    assert sc.dt > 0
