@@ -1,0 +1,110 @@
+"""Run chunks of a sweep: build each run's scenario, run the batch engine, make rows.
+
+A chunk is a list of run indices. :func:`prepare_chunk` builds the scenarios and
+packs the kernel inputs (Python, holds the GIL); :func:`execute_chunk` runs the
+compiled batch (releases the GIL) and returns one row per run, in index order.
+A run whose scenario cannot be built is a row with status ``invalid`` and the
+error; a run that ends with a NaN state or at ``max_time`` is a row with status
+``nonfinite`` or ``timeout`` and its message. Nothing is dropped.
+"""
+import time
+
+import numpy as np
+import pandas as pd
+
+from ..batch import PackedBatch, run_packed
+from ..engine import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from ..simulation import kernel_inputs
+from .spec import plan_from_json
+
+STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite", STATUS_TIMEOUT: "timeout"}
+METRIC_COLUMNS = tuple(m for m in METRICS if m != "status")
+"""Metric columns of a results row (``status`` is a separate text column)."""
+SUMMARY_METRICS = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s",
+                   "brake_work_J", "slip_mae", "peak_slip_ratio", "wheel_lock_events")
+"""Metrics summarised and plotted per group."""
+
+
+class PreparedChunk:
+    """Scenarios of a chunk, packed for the batch engine, plus the rows of failed builds."""
+
+    def __init__(self, plan, indices):
+        self.indices = [int(i) for i in indices]
+        self.runs = [plan.run(i) for i in self.indices]
+        self.values = []
+        self.errors = []
+        inputs, rows, self.ok = [], [], []
+        self.seeds = []
+        for run in self.runs:
+            try:
+                scenario, values = plan.scenario(run.values)
+                inp, r = kernel_inputs(scenario, record=False)
+            except (ValueError, TypeError, MemoryError, OverflowError) as exc:
+                self.values.append(run.values)
+                self.errors.append(f"{type(exc).__name__}: {exc}")
+                self.seeds.append(run.values.get("run.seed", np.nan))
+                continue
+            self.values.append(values)
+            self.errors.append(None)
+            self.seeds.append(scenario.seed)
+            self.ok.append(len(self.values) - 1)
+            inputs.append(inp)
+            rows.append(r)
+        self.packed = PackedBatch(inputs, rows)
+
+
+def prepare_chunk(plan, indices):
+    """Build and pack the runs ``indices`` of ``plan`` (see :class:`PreparedChunk`)."""
+    return PreparedChunk(plan, indices)
+
+
+def execute_chunk(plan, prepared, parallel=True, threads=None):
+    """Run a prepared chunk; returns its rows as a :class:`pandas.DataFrame`."""
+    t0 = time.perf_counter()
+    metrics, _, _ = run_packed(prepared.packed, False, parallel, threads)
+    elapsed = time.perf_counter() - t0
+    n = len(prepared.runs)
+    full = np.full((n, len(METRICS)), np.nan)
+    if prepared.ok:
+        full[prepared.ok] = metrics
+    status_col = METRICS.index("status")
+    rows = {"run": np.array(prepared.indices, dtype=np.int64),
+            "group": np.array([r.group for r in prepared.runs], dtype=np.int64),
+            "sample": np.array([r.sample for r in prepared.runs], dtype=np.int64)}
+    for p in plan.axes:
+        rows[p] = [v.get(p) for v in prepared.values]
+    rows["run.seed"] = np.array(prepared.seeds, dtype=float)
+    status, message = [], []
+    for i in range(n):
+        if prepared.errors[i] is not None:
+            status.append("invalid")
+            message.append(prepared.errors[i])
+            continue
+        code = int(full[i, status_col])
+        status.append(STATUS_NAMES[code])
+        t_end = full[i, METRICS.index("end_time_s")]
+        if code == STATUS_NONFINITE:
+            message.append(f"a state became NaN or infinite at t = {t_end:.6g} s")
+        elif code == STATUS_TIMEOUT:
+            message.append(f"max_time ({t_end:.6g} s) reached before the stop speed")
+        else:
+            message.append("")
+    rows["status"] = status
+    rows["error"] = message
+    for j, name in enumerate(METRICS):
+        if name != "status":
+            rows[name] = full[:, j]
+    df = pd.DataFrame(rows)
+    df.attrs["compute_s"] = elapsed
+    return df
+
+
+def run_chunk(plan, indices, parallel=True, threads=None):
+    """Prepare and execute one chunk in this process."""
+    return execute_chunk(plan, prepare_chunk(plan, indices), parallel, threads)
+
+
+def run_chunk_remote(spec_json, source, indices):
+    """Task run on a Dask worker: one chunk, serial kernel (the cluster gives parallelism)."""
+    plan = plan_from_json(spec_json, source)
+    return run_chunk(plan, indices, parallel=False)
