@@ -71,8 +71,7 @@ def reproduce(out_dir, dt, seed, no_plots):
 
     con = _console()
     t0 = time.perf_counter()
-    record = max(dt, 0.01) if dt <= 0.01 else dt
-    results = run_cases(dt=dt, seed=seed, record_interval=record,
+    results = run_cases(dt=dt, seed=seed, record_interval=0.01,
                         progress=lambda c: con.print(f"running {c[0].upper()}-{c[1]} ..."))
     rows = table5_rows(results)
     _print_table5(con, rows, relative_difference)

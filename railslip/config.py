@@ -182,11 +182,11 @@ def scenario_from_config(cfg: Config) -> Scenario:
         base = None
 
     changes = {}
+    vehicle_keys = {f.name for f in fields(Vehicle)}
+    vehicle_section = cfg.vehicle.model_copy(update={
+        k: None for k in VehicleSection.model_fields if k not in vehicle_keys})
     changes["vehicle"] = _dataclass(Vehicle, base.vehicle if base else Vehicle(),
-                                    VehicleSection(**{k: v for k, v in cfg.vehicle.model_dump()
-                                                      .items() if k in {f.name for f in
-                                                                        fields(Vehicle)}}),
-                                    "vehicle")
+                                    vehicle_section, "vehicle")
     if cfg.vehicle.normal_force is not None:
         changes["normal_force"] = cfg.vehicle.normal_force
     if cfg.vehicle.normal_force_follows_mass is not None:

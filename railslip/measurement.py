@@ -4,7 +4,8 @@ The vehicle speed ``v`` and wheel speed ``w`` are measured directly (optional
 white sensor noise, held at the control sample). The vehicle acceleration is
 estimated from the measured speed through ``G_f(s) = s / (tau_f s + 1)``,
 discretised exactly for a speed held over a step. ``tau_f = 0`` passes the true
-acceleration through (an ideal sensor, used for the nominal-plant checks).
+acceleration of the previous step through (an ideal sensor one sample late, used
+for the nominal-plant checks).
 """
 from dataclasses import dataclass
 
