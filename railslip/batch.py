@@ -48,9 +48,9 @@ class PackedBatch:
         n = len(inputs)
         self.size = n
         cols = {name: [inp[i] for inp in inputs] for i, name in enumerate(_FIELDS)}
-        self.run_p = np.ascontiguousarray(np.vstack(cols["run_p"]), dtype=float)
-        self.plant_p = np.ascontiguousarray(np.vstack(cols["plant_p"]), dtype=float)
-        self.act_p = np.ascontiguousarray(np.vstack(cols["act_p"]), dtype=float)
+        for name, width in (("run_p", 8), ("plant_p", 9), ("act_p", 4)):
+            stacked = np.vstack(cols[name]) if n else np.zeros((0, width))
+            setattr(self, name, np.ascontiguousarray(stacked, dtype=float))
         self.adh_kind = np.array(cols["adh_kind"], dtype=np.int64)
         self.ctrl_kind = np.array(cols["ctrl_kind"], dtype=np.int64)
         self.ctrl_adh_kind = np.array(cols["ctrl_adh_kind"], dtype=np.int64)
