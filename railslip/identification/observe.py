@@ -206,6 +206,10 @@ def observe(record, wheel_inertia=60.0, viscous_friction=0.25, wheel_radius=0.43
         raise RecordError(f"{name}: row {i + 1} (line {i + 2}, t = {record.time[i]:.6g} s): "
                           f"speed {record.speed[i]:.4g} m/s while braking, below "
                           f"{MIN_SPEED} m/s: the slip ratio is undefined near standstill")
+    if stop - start < MIN_BRAKING_SAMPLES:
+        raise RecordError(f"{name}: record too short to fit: the braking phase (rows "
+                          f"{start + 1}-{stop}) has {stop - start} samples; need at least "
+                          f"{MIN_BRAKING_SAMPLES}")
     largest = float(lam[stop - 1])
     if largest < min_slip:
         i = stop - 1
