@@ -1,0 +1,215 @@
+"""Benchmarks of the simulation engine, the batch engine and a sweep, against baselines.
+
+    python benchmarks/bench.py [--quick]
+
+(a) one ``paper-section7`` case (ASMC-bristle, 100 -> 5 km/h, 1 ms steps), after
+    warm-up, and the JIT compile time measured in a fresh process with an empty
+    numba cache; (b) the 1,000-run Monte-Carlo sweep ``examples/sweep-mc.toml``:
+    the batch engine alone and the whole ``run_sweep`` (scenario building,
+    chunked Parquet writes); (c) the same plant and PI controller written with
+    scipy's ``solve_ivp`` and python-control's ``input_output_response``
+    (benchmarks/baseline.py), run in this process, and the NumPy lock-step batch
+    against the same model compiled per run. Times are the best of repeats
+    (shared machines drift); ratios are taken within this process.
+
+The last line is ``single_case_s=<s> batch_steps_per_s=<steps/s> ratio_vs_baseline=<x>``:
+the warm single case, the batch engine's simulated controller steps per second on
+the 1,000 Monte-Carlo runs, and the per-run speed of the batch engine over the
+fastest baseline on the same PI-bristle case.
+"""
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+
+import railslip.presets  # noqa: E402,F401
+from railslip.batch import pack, run_packed  # noqa: E402
+from railslip.engine import METRICS  # noqa: E402
+from railslip.scenario import get_scenario  # noqa: E402
+from railslip.simulation import simulate  # noqa: E402
+from railslip.sweep import load_spec, run_sweep  # noqa: E402
+
+STEPS = METRICS.index("steps")
+
+
+def best(fn, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def machine():
+    model = platform.processor() or "?"
+    try:
+        text = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        for line in text.splitlines():
+            if line.startswith("Model name:"):
+                model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
+
+
+COLD = r"""
+import time, numpy as np
+t0 = time.perf_counter()
+import railslip.presets
+from railslip.scenario import get_scenario
+from railslip.simulation import simulate
+from railslip.batch import run_batch
+t1 = time.perf_counter()
+sc = get_scenario("paper-section7")
+simulate(sc, record=False)
+t2 = time.perf_counter()
+simulate(sc, record=False)
+t3 = time.perf_counter()
+run_batch([sc, sc], parallel=True)
+t4 = time.perf_counter()
+run_batch([sc, sc], parallel=False)
+t5 = time.perf_counter()
+print(t1 - t0, t2 - t1 - (t3 - t2), t4 - t3 - (t3 - t2), t5 - t4 - (t3 - t2))
+"""
+
+
+def compile_times():
+    """(import, single-run kernel, parallel batch kernel, serial batch kernel) [s], cold and cached."""
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("cold", "cached"):
+            res = subprocess.run([sys.executable, "-c", COLD], capture_output=True, text=True,
+                                 env=env, cwd=ROOT)
+            if res.returncode:
+                raise RuntimeError(res.stderr)
+            out[label] = [float(x) for x in res.stdout.split()]
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, 200 batch runs")
+    args = ap.parse_args(argv)
+    rep = 3 if args.quick else 10
+    print(f"machine: {machine()}")
+    import numba
+
+    print(f"numba {numba.__version__}, threading layer threads: {numba.get_num_threads()}")
+
+    # ---------------------------------------------------------------- (a)
+    ct = compile_times()
+    cold, cached = ct["cold"], ct["cached"]
+    print("\n(a) one paper-section7 case, 100 -> 5 km/h, dt = 1 ms")
+    print(f"  JIT compile, empty cache: single-run kernel {cold[1]:.2f} s, parallel batch "
+          f"kernel {cold[2]:.2f} s, serial batch kernel {cold[3]:.2f} s "
+          f"(import {cold[0]:.2f} s)")
+    print(f"  loading the cached kernels: {cached[1]:.3f} s + {cached[2]:.3f} s + "
+          f"{cached[3]:.3f} s (import {cached[0]:.2f} s)")
+    sc = get_scenario("paper-section7")
+    simulate(sc, record=False)
+    single_s, res = best(lambda: simulate(sc, record=False), 2 * rep)
+    steps = res.metrics["steps"]
+    rec_s, _ = best(lambda: simulate(sc, record=True), max(3, rep // 2))
+    print(f"  ASMC-bristle: {single_s * 1e3:.1f} ms metrics only ({steps} steps, "
+          f"{steps / single_s:.3g} steps/s, {res.metrics['braking_distance_m']:.1f} m); "
+          f"{rec_s * 1e3:.1f} ms recording every step")
+    for ctrl in ("pi", "asmc"):
+        for design in ("beam", "bristle"):
+            s2 = get_scenario("paper-section7", controller=ctrl, design_model=design)
+            t, r = best(lambda: simulate(s2, record=False), rep)
+            print(f"  {ctrl.upper()}-{design}: {t * 1e3:.1f} ms, {r.metrics['steps']} steps, "
+                  f"{r.metrics['steps'] / t:.3g} steps/s")
+
+    # ---------------------------------------------------------------- (b)
+    plan = load_spec(os.path.join(ROOT, "examples", "sweep-mc.toml"))
+    n = 200 if args.quick else plan.total
+    print(f"\n(b) Monte-Carlo sweep examples/sweep-mc.toml: {n} runs")
+    t0 = time.perf_counter()
+    scenarios = [plan.scenario(plan.run(i).values)[0] for i in range(n)]
+    t_build = time.perf_counter() - t0
+    t_pack, packed = best(lambda: pack(scenarios), 1)
+    run_packed(pack(scenarios[:4]))
+    t_batch, (m, _, _) = best(lambda: run_packed(packed), 2)
+    total_steps = float(m[:, STEPS].sum())
+    batch_sps = total_steps / t_batch
+    t_ser, (m1, _, _) = best(lambda: run_packed(pack(scenarios[:100]), parallel=False), 1)
+    serial_sps = float(m1[:, STEPS].sum()) / t_ser
+    print(f"  building scenarios {t_build / n * 1e3:.2f} ms/run, packing inputs "
+          f"{t_pack / n * 1e3:.2f} ms/run ({packed.nbytes / n / 1e3:.0f} kB/run)")
+    print(f"  batch engine, {numba.get_num_threads()} threads: {t_batch:.2f} s for "
+          f"{total_steps:.3g} steps (mean run {total_steps / n / 1e3:.1f} s simulated) -> "
+          f"{batch_sps:.3g} steps/s; one thread: {serial_sps:.3g} steps/s")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "mc.parquet")
+        sweep = run_sweep(plan, out) if not args.quick else None
+    if sweep is not None:
+        print(f"  whole sweep (run_sweep: build + pack + batch + Parquet chunks): "
+              f"{sweep.wall_s:.2f} s, {sweep.results['steps'].sum() / sweep.wall_s:.3g} "
+              f"steps/s, {sweep.counts}")
+
+    # ---------------------------------------------------------------- (c)
+    import baseline as bl
+
+    print("\n(c) the same plant and PI controller (PI-bristle), hand-written, same process")
+    pib = get_scenario("paper-section7", controller="pi", design_model="bristle")
+    P = bl.section7_parameters(pib)
+    horizon = 1.0 if args.quick else 2.0
+    rows = []
+    for method in ("LSODA", "RK45"):
+        t, (T, V) = best(lambda: bl.run_solve_ivp(P, horizon, method=method), 1)
+        rows.append((f"solve_ivp {method} per 1 ms sample", t / (T.size - 1)))
+    try:
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            t, (T, V) = best(lambda: bl.run_control(P, horizon / 2), 1)
+        rows.append(("python-control input_output_response", t / (T.size - 1)))
+    except ImportError:
+        print("  python-control not installed (pip install 'railslip[bench]'): skipped")
+    ref = simulate(pib, record=False)
+    t_one, _ = best(lambda: simulate(pib, record=False), rep)
+    per_step_single = t_one / ref.metrics["steps"]
+    k = 200 if args.quick else 1000
+    pibs = [pib.replace(seed=s) for s in range(k)]
+    pk = pack(pibs)
+    t_b, (mb, _, _) = best(lambda: run_packed(pk), 2)
+    per_step_batch = t_b / float(mb[:, STEPS].sum())
+    for name, per_step in rows:
+        print(f"  {name}: {per_step * 1e6:.1f} us/step ({1 / per_step:.3g} steps/s); "
+              f"single engine run {per_step / per_step_single:.0f}x faster, batch "
+              f"{per_step / per_step_batch:.0f}x faster")
+    fastest = min(p for _, p in rows)
+    ratio = fastest / per_step_batch
+    full_run = fastest * ref.metrics["steps"]
+    print(f"  railslip: single run {per_step_single * 1e9:.0f} ns/step, batch of {k} "
+          f"{per_step_batch * 1e9:.0f} ns/step per run; a whole PI-bristle run "
+          f"({ref.metrics['steps']} steps) would take the fastest baseline ~{full_run:.0f} s")
+
+    ns = 1000 if args.quick else 5000
+    t_np, vn = best(lambda: bl.run_numpy_batch(P, 1000, ns), 1)
+    bl.run_numba_batch(P, 4, 10)
+    t_nb, vb = best(lambda: bl.run_numba_batch(P, 1000, ns), 2)
+    print(f"  execution strategy on one simplified model, 1000 runs x {ns} steps: NumPy "
+          f"lock step {1000 * ns / t_np:.3g} steps/s, numba prange per run "
+          f"{1000 * ns / t_nb:.3g} steps/s (same final speeds: "
+          f"{np.allclose(vn, vb, rtol=1e-9)})")
+
+    print(f"\nsingle_case_s={single_s:.4f} batch_steps_per_s={batch_sps:.4g} "
+          f"ratio_vs_baseline={ratio:.0f}")
+
+
+if __name__ == "__main__":
+    main()
