@@ -16,7 +16,7 @@ a finer fixed step. The "truth" (the adhesion model and its parameters, the
 true adhesion coefficient and slip) goes into a JSON sidecar next to the CSV.
 
 Every value chosen here is listed with its provenance in
-docs/reconstruction-identification.md.
+docs/reconstruction.md, R11-R13.
 """
 import json
 from dataclasses import asdict, dataclass, field

@@ -61,7 +61,7 @@ class RampBrake(Controller):
     start_time : float
         Time t_on at which the ramp starts [s] (reconstructed: 4.5 s, Fig. 12).
     rate : float
-        Ramp rate R [N m/s] (reconstructed, docs/reconstruction-identification.md).
+        Ramp rate R [N m/s] (reconstructed, docs/reconstruction.md, R11-R13).
     initial_torque : float
         Torque T_0 at the start of the ramp [N m].
     release_slip : float
