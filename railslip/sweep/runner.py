@@ -1,9 +1,7 @@
 """Execute a sweep: local (all cores) or on a Dask distributed cluster, with resume.
 
 Local: chunks run one after another in this process, each on all cores (the
-batch engine's ``prange`` loop); the next chunk's scenarios are built in a
-helper thread while the compiled loop, which releases the GIL, runs the current
-one. Dask: each chunk is a task; a worker runs it with the serial kernel (the
+batch engine's ``prange`` loop). Dask: each chunk is a task; a worker runs it with the serial kernel (the
 cluster's workers and threads give the parallelism) and sends back its rows;
 this process writes each chunk as it arrives. Either way the rows of a run are
 a function of the spec and the run index only.
@@ -12,7 +10,6 @@ import json
 import math
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 from .execute import execute_chunk, prepare_chunk, run_chunk_remote
@@ -48,13 +45,10 @@ class SweepOutcome:
 
 
 def _local(plan, chunks, workers):
-    with ThreadPoolExecutor(1, thread_name_prefix="railslip-prepare") as pool:
-        future = pool.submit(prepare_chunk, plan, chunks[0]) if chunks else None
-        for k in range(len(chunks)):
-            prepared = future.result()
-            if k + 1 < len(chunks):
-                future = pool.submit(prepare_chunk, plan, chunks[k + 1])
-            yield execute_chunk(plan, prepared, parallel=True, threads=workers)
+    # Building a chunk (Python) and running it (compiled, all cores) alternate; running
+    # the build in a helper thread meanwhile was measured slower (docs/performance.md).
+    for chunk in chunks:
+        yield execute_chunk(plan, prepare_chunk(plan, chunk), parallel=True, threads=workers)
 
 
 def _dask(plan, chunks, scheduler):
@@ -117,7 +111,7 @@ def run_sweep(plan, out, workers=None, scheduler=None, chunk_size=None, overwrit
     size = chunk_size or plan.spec.chunk_size or DEFAULT_CHUNK
     if scheduler is None:
         workers = workers or default_workers()
-        if todo:  # enough chunks to keep the helper thread ahead, each >= 4 runs per thread
+        if todo:  # a few chunks at least (progress, resume), each >= 4 runs per thread
             size = min(size, max(4 * workers, math.ceil(len(todo) / 4)))
     chunks = chunks_of(todo, size)
     outcome = SweepOutcome(None, 0, len(done), 0.0)
