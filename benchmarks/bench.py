@@ -101,6 +101,8 @@ def compile_times():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats, 200 batch runs")
+    ap.add_argument("--dask", action="store_true",
+                    help="also run the Monte-Carlo sweep on a Dask LocalCluster on 127.0.0.1")
     args = ap.parse_args(argv)
     rep = 3 if args.quick else 10
     print(f"machine: {machine()}")
@@ -159,6 +161,19 @@ def main(argv=None):
               f"{sweep.wall_s:.2f} s, {sweep.results['steps'].sum() / sweep.wall_s:.3g} "
               f"steps/s, {sweep.counts}")
 
+    if args.dask:
+        from distributed import LocalCluster
+
+        workers = os.cpu_count()
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          host="127.0.0.1", dashboard_address=None,
+                          silence_logs=40) as cluster, tempfile.TemporaryDirectory() as tmp:
+            dsk = run_sweep(plan, os.path.join(tmp, "mc.parquet"),
+                            scheduler=cluster.scheduler_address, chunk_size=50)
+            print(f"  whole sweep on a Dask LocalCluster ({workers} worker processes x 1 "
+                  f"thread, tcp on 127.0.0.1, chunks of 50): {dsk.wall_s:.2f} s "
+                  f"(cluster start-up excluded), {dsk.counts}")
+
     # ---------------------------------------------------------------- (c)
     import baseline as bl
 
@@ -166,10 +181,17 @@ def main(argv=None):
     pib = get_scenario("paper-section7", controller="pi", design_model="bristle")
     P = bl.section7_parameters(pib)
     horizon = 1.0 if args.quick else 2.0
+    rec = simulate(pib, record=True)
     rows = []
+
+    def agree(T, V):
+        return abs(V[-1] / np.interp(T[-1], rec["time_s"], rec["speed_m_s"]) - 1.0)
+
     for method in ("LSODA", "RK45"):
         t, (T, V) = best(lambda: bl.run_solve_ivp(P, horizon, method=method), 1)
         rows.append((f"solve_ivp {method} per 1 ms sample", t / (T.size - 1)))
+        print(f"  solve_ivp {method}: speed at {T[-1]:.1f} s within {agree(T, V):.1e} of the "
+              "engine's")
     try:
         import warnings
 
@@ -177,6 +199,8 @@ def main(argv=None):
             warnings.simplefilter("ignore")
             t, (T, V) = best(lambda: bl.run_control(P, horizon / 2), 1)
         rows.append(("python-control input_output_response", t / (T.size - 1)))
+        print(f"  python-control: speed at {T[-1]:.1f} s within {agree(T, V):.1e} of the "
+              "engine's")
     except ImportError:
         print("  python-control not installed (pip install 'railslip[bench]'): skipped")
     ref = simulate(pib, record=False)

@@ -7,8 +7,10 @@ A run whose scenario cannot be built is a row with status ``invalid`` and the
 error; a run that ends with a NaN state or at ``max_time`` is a row with status
 ``nonfinite`` or ``timeout`` and its message. Nothing is dropped.
 """
+import threading
 import time
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -104,7 +106,25 @@ def run_chunk(plan, indices, parallel=True, threads=None):
     return execute_chunk(plan, prepare_chunk(plan, indices), parallel, threads)
 
 
+_LAYER_LOCK = threading.Lock()
+_LAYER = []
+
+
 def run_chunk_remote(spec_json, source, indices):
-    """Task run on a Dask worker: one chunk, serial kernel (the cluster gives parallelism)."""
+    """Task run on a Dask worker: one chunk on one thread (the cluster gives parallelism).
+
+    The batch kernel compiled for ``prange`` runs about 1.5x faster per thread than
+    the serial one (docs/performance.md), so it is used with one thread when
+    numba's threading layer allows concurrent calls from several worker threads
+    (``omp``, ``tbb``); the first call in a process, under a lock, finds out.
+    Both give identical results.
+    """
     plan = plan_from_json(spec_json, source)
-    return run_chunk(plan, indices, parallel=False)
+    prepared = prepare_chunk(plan, indices)
+    if not _LAYER:
+        with _LAYER_LOCK:
+            if not _LAYER:
+                df = execute_chunk(plan, prepared, parallel=True, threads=1)
+                _LAYER.append(numba.threading_layer())
+                return df
+    return execute_chunk(plan, prepared, parallel=_LAYER[0] in ("omp", "tbb"), threads=1)
