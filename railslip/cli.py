@@ -413,8 +413,6 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
     except SpecError as exc:
         raise UserError(str(exc)) from None
     con = _console()
-    folder = os.path.dirname(os.path.abspath(out))
-    os.makedirs(folder, exist_ok=True)
     where = scheduler or f"{workers or 'all'} local core(s)"
     if not quiet:
         con.print(f"sweep {plan.name!r}: {plan.total} runs ({plan.n_groups} group(s) x "
@@ -450,8 +448,14 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
                             chunk_size=chunk_size, overwrite=overwrite, progress=progress_cb)
     except StoreError as exc:
         raise UserError(str(exc)) from None
+    except KeyboardInterrupt:
+        if progress is not None:
+            progress.stop()
+        click.echo(f"interrupted: the finished chunks are kept in {out}.parts/; run the same "
+                   "command again to compute only the missing runs", err=True)
+        sys.exit(130)
     except OSError as exc:
-        if scheduler and "connect" in str(exc).lower() or "Timed out" in str(exc):
+        if scheduler:
             raise UserError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
         raise
     finally:

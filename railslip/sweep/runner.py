@@ -57,7 +57,7 @@ def _dask(plan, chunks, scheduler):
     except ImportError:  # pragma: no cover
         raise RuntimeError("--scheduler needs dask.distributed: "
                            "pip install 'railslip[distributed]'") from None
-    client = scheduler if hasattr(scheduler, "submit") else Client(scheduler, timeout="20s")
+    client = scheduler if hasattr(scheduler, "submit") else Client(scheduler, timeout="10s")
     own = client is not scheduler
     try:
         spec_json = json.dumps(plan.raw, sort_keys=True)

@@ -270,7 +270,8 @@ class SweepPlan:
     @functools.cached_property
     def fingerprint(self):
         """Hash of everything that defines the runs (not chunking or workers)."""
-        keep = {k: v for k, v in self.raw.items() if k not in ("chunk_size", "description")}
+        keep = {k: v for k, v in self.raw.items()
+                if k not in ("chunk_size", "description", "name")}
         text = json.dumps(keep, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -142,7 +142,8 @@ class ChunkStore:
 
     def finalize(self):
         """Merge the parts into ``out`` once every run is present; returns the table."""
-        if os.path.exists(self.out):
+        if os.path.exists(self.out):  # finished earlier (parts left only by a kill)
+            shutil.rmtree(self.parts, ignore_errors=True)
             return self.read()
         frames = [pd.read_parquet(p) for p in self._part_files()]
         df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
