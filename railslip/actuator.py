@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._numba import kernel
+from .validation import check_number
 
 
 @dataclass(frozen=True)
@@ -32,13 +33,9 @@ class Actuator:
     max_torque: float = 8000.0
 
     def __post_init__(self):
-        if not np.isfinite(self.dead_time) or self.dead_time < 0:
-            raise ValueError(f"actuator.dead_time must be >= 0 [s], got {self.dead_time!r}")
-        if not np.isfinite(self.time_constant) or self.time_constant < 0:
-            raise ValueError(
-                f"actuator.time_constant must be >= 0 [s], got {self.time_constant!r}")
-        if not np.isfinite(self.max_torque) or self.max_torque <= 0:
-            raise ValueError(f"actuator.max_torque must be > 0 [N m], got {self.max_torque!r}")
+        check_number("actuator.dead_time", self.dead_time, low=0)
+        check_number("actuator.time_constant", self.time_constant, low=0)
+        check_number("actuator.max_torque", self.max_torque, low=0, low_open=True)
 
     def delay_steps(self, dt):
         """Dead time as a whole number of steps of ``dt``; refuses a fractional one."""

@@ -7,7 +7,6 @@ one: its dry level (the factor on the rig rail's friction limit) is the one
 calibrated value of the reproduction, fitted to PI-beam's published braking
 distance and time only. The other three cases are predictions.
 """
-import numpy as np
 from scipy.optimize import minimize_scalar
 
 from . import paper

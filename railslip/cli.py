@@ -29,6 +29,16 @@ def _console():
     return Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 
 
+def _make_out_dir(out_dir):
+    """Create the output folder once the inputs are known good; refuse an unusable one."""
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out: cannot create folder {out_dir}: {exc.strerror}") from None
+    if not os.access(out_dir, os.W_OK):
+        raise UserError(f"--out: folder {out_dir} is not writable")
+
+
 def _check_dt(dt):
     if not (0 < dt <= 0.01):
         raise UserError(f"--dt: must be in (0, 0.01] s, got {dt}")
@@ -66,9 +76,9 @@ def reproduce(out_dir, dt, seed, no_plots):
     fig17..fig21 PNG figures.
     """
     _check_dt(dt)
-    from . import paper
     from .reproduce import findings, relative_difference, run_cases, table5_rows, write_outputs
 
+    _make_out_dir(out_dir)
     con = _console()
     t0 = time.perf_counter()
     results = run_cases(dt=dt, seed=seed, record_interval=0.01,
@@ -120,14 +130,12 @@ def simulate(config, out_dir, dt, seed, no_plots):
     from .config import ConfigError, load_config
 
     try:
-        scenario = load_config(config)
+        scenario = load_config(config, record_interval_default=0.01)
         if dt is not None:
             _check_dt(dt)
             scenario = scenario.replace(dt=dt)
         if seed is not None:
             scenario = scenario.replace(seed=seed)
-        if scenario.record_interval == 0:
-            scenario = scenario.replace(record_interval=max(scenario.dt, 0.01))
     except ConfigError as exc:
         raise UserError(str(exc)) from None
     except ValueError as exc:
@@ -135,10 +143,10 @@ def simulate(config, out_dir, dt, seed, no_plots):
     from .scenario import scenario_to_dict
     from .simulation import simulate as run
 
+    _make_out_dir(out_dir)
     con = _console()
     con.print(f"simulating {scenario.name} ...")
     result = run(scenario)
-    os.makedirs(out_dir, exist_ok=True)
     m = result.metrics
     keys = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s", "brake_work_J",
             "slip_mae", "peak_slip_ratio", "wheel_lock_events", "stopped", "end_time_s")
@@ -233,8 +241,8 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
     csv_path, json_path = record.write(out_csv)
     con = _console()
     if not np.isfinite(record.release_time):
-        con.print("warning: the slip never reached the release threshold (the ramp hit the "
-                  "torque limit first)")
+        con.print("warning: the slip never reached the release threshold before the run ended "
+                  "(the rig slowed down or the torque limit was reached first)")
     con.print(f"rig v0 = {v0:g} km/h, truth {truth}: released at "
               f"{record.release_time:.3f} s, {record.measured['time_s'].size} samples")
     con.print(f"wrote {csv_path} and {json_path}")
@@ -312,6 +320,12 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
         raise UserError(f"--bin-width: at most max-slip / 8 = {max_slip / 8:g}, got {bin_width}")
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise UserError(f"--out: {out_dir} exists and is not a folder")
+    seen = {}
+    for f in files:
+        key = os.path.realpath(f)
+        if key in seen:
+            raise UserError(f"{f}: given twice (also as {seen[key]}); one file per braking test")
+        seen[key] = f
     try:
         mapping = ColumnMapping.from_options(columns, units, mapping_file)
     except ValueError as exc:

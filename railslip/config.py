@@ -27,7 +27,8 @@ class ConfigError(ValueError):
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # strict: TOML's true is not a number, "3" is not a number, 2.0 is not a seed
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class RunSection(_Section):
@@ -106,9 +107,14 @@ class ControllerSection(BaseModel):
     reference_slip: Optional[Dict[str, float]] = None
 
 
+class PresetOptions(_Section):
+    controller: Optional[Literal["pi", "asmc"]] = None
+    design_model: Optional[Literal["beam", "bristle"]] = None
+
+
 class Config(_Section):
     preset: Optional[str] = None
-    preset_options: Optional[Dict[str, str]] = None
+    preset_options: Optional[PresetOptions] = None
     name: Optional[str] = None
     run: RunSection = RunSection()
     vehicle: VehicleSection = VehicleSection()
@@ -171,7 +177,7 @@ def scenario_from_config(cfg: Config) -> Scenario:
         if cfg.preset not in SCENARIOS:
             raise ConfigError(f"preset: unknown preset {cfg.preset!r}; allowed: "
                               f"{', '.join(sorted(SCENARIOS))}")
-        opts = dict(cfg.preset_options or {})
+        opts = _overrides(cfg.preset_options) if cfg.preset_options else {}
         try:
             base = get_scenario(cfg.preset, **opts)
         except (ValueError, TypeError) as exc:
@@ -210,8 +216,19 @@ def scenario_from_config(cfg: Config) -> Scenario:
     if cfg.rail.initial is not None:
         changes["initial_rail"] = cfg.rail.initial
     if cfg.events is not None:
-        changes["events"] = tuple(Event(**_overrides(e)) for e in cfg.events)
+        events = []
+        for i, ev in enumerate(cfg.events):
+            try:
+                events.append(Event(**_overrides(ev)))
+            except ValueError as exc:
+                raise ConfigError(f"events[{i}].{str(exc).removeprefix('event.')}") from None
+        changes["events"] = tuple(events)
     run = cfg.run
+    initial_kmh = run.initial_speed_kmh if run.initial_speed_kmh is not None else (
+        base.initial_speed * 3.6 if base else 100.0)
+    if run.stop_speed_kmh is not None and run.stop_speed_kmh >= initial_kmh:
+        raise ConfigError(f"run.stop_speed_kmh: must be below the initial speed "
+                          f"({initial_kmh:g} km/h), got {run.stop_speed_kmh!r}")
     for key, target, conv in (("dt", "dt", float), ("max_time", "max_time", float),
                               ("initial_speed_kmh", "initial_speed", kmh_to_ms),
                               ("stop_speed_kmh", "stop_speed", kmh_to_ms),
@@ -262,25 +279,36 @@ def _controller(section):
         raise ConfigError(msg if msg.startswith("controller") else f"controller: {msg}") from None
 
 
-def parse_config(text, source="<string>"):
-    """Parse TOML text into a :class:`Scenario` (raises :class:`ConfigError`)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: TOML syntax error: {exc}") from None
+def config_from_dict(data, source="<dict>", record_interval_default=None):
+    """Check a configuration given as a dict and build its :class:`Scenario`.
+
+    ``record_interval_default`` [s] applies when ``run.record_interval`` is not
+    given (the CLI writes files every 10 ms unless told otherwise).
+    """
     try:
         cfg = Config(**data)
     except ValidationError as exc:
         raise ConfigError(f"{source}: {_pydantic_message(exc)}") from None
     except TypeError as exc:
         raise ConfigError(f"{source}: {exc}") from None
+    if record_interval_default is not None and cfg.run.record_interval is None:
+        cfg.run.record_interval = record_interval_default
     try:
         return scenario_from_config(cfg)
     except ConfigError as exc:
         raise ConfigError(f"{source}: {exc}") from None
 
 
-def load_config(path):
+def parse_config(text, source="<string>", record_interval_default=None):
+    """Parse TOML text into a :class:`Scenario` (raises :class:`ConfigError`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: TOML syntax error: {exc}") from None
+    return config_from_dict(data, source, record_interval_default)
+
+
+def load_config(path, record_interval_default=None):
     """Read and check a TOML file; returns a :class:`Scenario`."""
     try:
         with open(path, "rb") as fh:
@@ -289,4 +317,4 @@ def load_config(path):
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not UTF-8 text") from None
-    return parse_config(text, str(path))
+    return parse_config(text, str(path), record_interval_default)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._numba import kernel
+from .validation import check_number
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,7 @@ class Sensors:
 
     def __post_init__(self):
         for field in ("acceleration_time_constant", "speed_noise", "wheel_speed_noise"):
-            value = getattr(self, field)
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"sensors.{field} must be >= 0, got {value!r}")
+            check_number(f"sensors.{field}", getattr(self, field), low=0)
 
 
 @kernel

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._numba import kernel
+from .validation import check_number
 
 
 @kernel
@@ -89,9 +90,7 @@ class AdhesionObserver:
     time_constant: float = 0.05
 
     def __post_init__(self):
-        if not (np.isfinite(self.time_constant) and self.time_constant > 0):
-            raise ValueError(f"observer.time_constant must be > 0 [s], got "
-                             f"{self.time_constant!r}")
+        check_number("observer.time_constant", self.time_constant, low=0, low_open=True)
 
     def estimate(self, wheel_speed, brake_torque, dt, inertia, viscous, normal_force,
                  radius, hold="zero"):

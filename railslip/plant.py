@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._numba import kernel
+from .validation import check_number
 
 
 @dataclass(frozen=True)
@@ -52,15 +53,10 @@ class Vehicle:
 
     def __post_init__(self):
         for field in ("mass", "wheel_radius", "wheel_inertia"):
-            value = getattr(self, field)
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"vehicle.{field} must be > 0, got {value!r}")
+            check_number(f"vehicle.{field}", getattr(self, field), low=0, low_open=True)
         for field in ("viscous_friction", "running_resistance"):
-            value = getattr(self, field)
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"vehicle.{field} must be >= 0, got {value!r}")
-        if not np.isfinite(self.viscous_growth):
-            raise ValueError("vehicle.viscous_growth must be finite")
+            check_number(f"vehicle.{field}", getattr(self, field), low=0)
+        check_number("vehicle.viscous_growth", self.viscous_growth, -1.0, 1.0)
 
     def to_dict(self):
         return asdict(self)
@@ -83,6 +79,11 @@ class CaliperDisturbance:
     ratio: float = 0.05
     decay: float = 4.0
     frequency: float = 5.0
+
+    def __post_init__(self):
+        check_number("disturbance.ratio", self.ratio, 0.0, 10.0)
+        check_number("disturbance.decay", self.decay, low=0)
+        check_number("disturbance.frequency", self.frequency, low=0)
 
     def torque(self, time, brake_torque):
         """Disturbance torque [N m] at ``time`` [s] for the applied ``brake_torque`` [N m]."""

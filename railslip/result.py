@@ -1,8 +1,6 @@
 """Simulation results as objects with labelled series (like python-control's TimeResponseData)."""
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from .engine import CHANNELS, METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 
 TIMESERIES_COLUMNS = ("time_s", "speed_kmh", "wheel_speed_kmh", "slip_ratio", "slip_ratio_ref",

@@ -170,6 +170,10 @@ class RigSetup:
         if not 0 < self.release_slip < 1:
             raise ValueError(f"release_slip must be in (0, 1), got {self.release_slip!r}")
         self.decimation()
+        if self.max_time() > 1e4:
+            raise ValueError(f"brake_start and ramp_rate: the run would last {self.max_time():.0f} s "
+                             f"(brake start + {MAX_BRAKE_TORQUE:g} N m / ramp rate + recovery); "
+                             f"at most 10000 s")
 
     # ------------------------------------------------------------------ helpers
     def decimation(self):

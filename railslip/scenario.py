@@ -17,6 +17,7 @@ from .measurement import Sensors
 from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .units import GRAVITY
+from .validation import check_number
 
 SCENARIOS = {}
 """Registry of named scenario presets: name -> factory(**options) -> Scenario."""
@@ -55,13 +56,11 @@ class Event:
     rail: Optional[str] = None
 
     def __post_init__(self):
-        if not np.isfinite(self.time) or self.time < 0:
-            raise ValueError(f"event.time must be >= 0 [s], got {self.time!r}")
-        if self.mass is not None and not (np.isfinite(self.mass) and self.mass > 0):
-            raise ValueError(f"event.mass must be > 0 [kg], got {self.mass!r}")
-        if self.normal_force is not None and not (
-                np.isfinite(self.normal_force) and self.normal_force > 0):
-            raise ValueError(f"event.normal_force must be > 0 [N], got {self.normal_force!r}")
+        check_number("event.time", self.time, low=0)
+        if self.mass is not None:
+            check_number("event.mass", self.mass, low=0, low_open=True)
+        if self.normal_force is not None:
+            check_number("event.normal_force", self.normal_force, low=0, low_open=True)
 
 
 @dataclass(frozen=True)
@@ -115,7 +114,8 @@ class Scenario:
     lock_threshold : float
         Slip ratio counted as a wheel lock [-].
     record_interval : float
-        Time between recorded samples [s]; 0 records every step.
+        Time between recorded samples [s], rounded to a whole number of steps;
+        0 records every step.
     """
 
     controller: Controller
@@ -149,32 +149,31 @@ class Scenario:
             raise TypeError("scenario.controller must be a Controller (see get_controller)")
         object.__setattr__(self, "events", tuple(sorted(self.events, key=lambda e: e.time)))
         object.__setattr__(self, "rail_levels", dict(self.rail_levels))
-        checks = [
-            ("dt", self.dt, 0.0, 0.1),
-            ("initial_speed", self.initial_speed, 0.0, 200.0),
-            ("max_time", self.max_time, 0.0, 1e5),
-        ]
-        for name, value, low, high in checks:
-            if not (np.isfinite(value) and low < value <= high):
-                raise ValueError(f"{name} must be in ({low}, {high}], got {value!r}")
-        if not (np.isfinite(self.stop_speed) and 0 <= self.stop_speed < self.initial_speed):
-            raise ValueError(f"stop_speed must be in [0, initial_speed), got {self.stop_speed!r}")
-        if not (np.isfinite(self.random_force_std) and self.random_force_std >= 0):
-            raise ValueError(f"random_force_std must be >= 0 [N], got {self.random_force_std!r}")
-        if not (np.isfinite(self.random_force_interval) and self.random_force_interval > 0):
-            raise ValueError("random_force_interval must be > 0 [s], got "
-                             f"{self.random_force_interval!r}")
-        if not (0.0 < self.lock_threshold <= 1.0):
-            raise ValueError(f"lock_threshold must be in (0, 1], got {self.lock_threshold!r}")
-        if not (np.isfinite(self.record_interval) and self.record_interval >= 0):
-            raise ValueError(f"record_interval must be >= 0 [s], got {self.record_interval!r}")
+        check_number("dt", self.dt, 0.0, 0.1, low_open=True)
+        check_number("initial_speed", self.initial_speed, 0.0, 200.0, low_open=True)
+        check_number("max_time", self.max_time, 0.0, 1e5, low_open=True)
+        check_number("stop_speed", self.stop_speed, 0.0, self.initial_speed, high_open=True)
+        check_number("random_force_std", self.random_force_std, low=0)
+        check_number("random_force_interval", self.random_force_interval, low=0, low_open=True)
+        check_number("lock_threshold", self.lock_threshold, 0.0, 1.0, low_open=True)
+        check_number("record_interval", self.record_interval, low=0)
+        if self.design_speed is not None:
+            check_number("design_speed", self.design_speed, low=0, low_open=True)
+        if self.normal_force is not None:
+            check_number("normal_force", self.normal_force, low=0, low_open=True)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \
+                or self.seed < 0:
+            raise ValueError(f"seed must be a whole number >= 0, got {self.seed!r}")
         for cond, level in self.rail_levels.items():
-            if not (np.isfinite(level) and level > 0):
-                raise ValueError(f"rail_levels.{cond} must be > 0, got {level!r}")
+            check_number(f"rail_levels.{cond}", level, low=0, low_open=True)
         for cond in [self.initial_rail] + [e.rail for e in self.events if e.rail]:
             if cond not in self.rail_levels:
                 raise ValueError(f"rail condition {cond!r} is not defined; defined: "
                                  f"{sorted(self.rail_levels)}")
+        for cond in (self.controller.reference_slip or {}):
+            if cond not in self.rail_levels:
+                raise ValueError(f"controller.reference_slip.{cond}: no rail condition "
+                                 f"{cond!r}; defined: {sorted(self.rail_levels)}")
         self.actuator.delay_steps(self.dt)  # refuses a fractional dead time
 
     # ----------------------------------------------------------------- helpers

@@ -141,3 +141,33 @@ def test_unknown_model_name_lists_choices():
 def test_bad_parameters_are_refused(cls, field):
     with pytest.raises(ValueError, match=field):
         cls(**{field: -1.0})
+
+
+@pytest.mark.parametrize("level", [1.0, 0.3])
+@pytest.mark.parametrize("speed_kmh", [10, 100])
+def test_beam_slope_matches_a_finite_difference(level, speed_kmh):
+    from railslip.adhesion.beam import beam_mu_and_slope
+
+    m = BeamModel()
+    p, v = m.parameters(), speed_kmh / 3.6
+    for lam in np.concatenate([np.linspace(0.005, 0.6, 40), -np.linspace(0.005, 0.6, 5)]):
+        h = 1e-7
+        fd = (beam_mu_and_slope(p, lam + h, v, N, level)[0]
+              - beam_mu_and_slope(p, lam - h, v, N, level)[0]) / (2 * h)
+        lam_s = m.full_sliding_slip(N, level)
+        if abs(abs(lam) - lam_s) > 1e-5:  # the kink at full sliding
+            assert beam_mu_and_slope(p, lam, v, N, level)[1] == pytest.approx(fd, rel=1e-5,
+                                                                               abs=1e-6)
+
+
+def test_family_slope_is_the_creep_slope_at_small_slip():
+    # the implicit coupling's d mu / d sigma equals the closed form's at small slip
+    m = BristleModel()
+    lam, dt = 1e-4, 1e-3
+    sigma, wl = lam * V, (1 - lam) * V
+    z_ss = m.closed_form_steady_state(sigma, wl) / m.stiffness
+    _, _, dmu, _ = adhesion_step(m.kind, m.parameters(), z_ss, sigma, wl, V, N, 1.0, dt)
+    h = 1e-6
+    exact = (m.closed_form_steady_state(sigma + h, wl) - m.closed_form_steady_state(sigma - h, wl)) / (2 * h)
+    rate = m.renewal * wl + m.stiffness * m.beta * sigma
+    assert dmu == pytest.approx(exact * (1 - np.exp(-rate * dt)), rel=2e-2)

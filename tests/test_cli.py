@@ -107,6 +107,31 @@ BAD = {
     "undefined rail": ('preset = "paper-section7"\n[rail]\ninitial = "icy"\n', "icy"),
     "negative model parameter": ('preset = "paper-section7"\n[adhesion]\nmodel = "beam"\n'
                                  'mu_max = -0.2\n', "adhesion.mu_max"),
+    "nan": ('preset = "paper-section7"\n[vehicle]\nwheel_inertia = nan\n',
+            "vehicle.wheel_inertia"),
+    "inf event time": ('preset = "paper-section7"\n[[events]]\ntime = inf\nrail = "wet"\n',
+                       "events[0].time"),
+    "boolean as a number": ('preset = "paper-section7"\n[vehicle]\nmass = true\n',
+                            "vehicle.mass"),
+    "string model parameter": ('preset = "paper-section7"\n[adhesion]\nmodel = "bristle"\n'
+                               'beta = "high"\n', "adhesion.beta"),
+    "string gain": ('preset = "paper-section7"\n[controller]\ntype = "pi"\n'
+                    'design_model = "beam"\nkp = "400"\n', "controller.kp"),
+    "bad preset option": ('preset = "paper-section7"\n[preset_options]\nseed = "abc"\n',
+                          "preset_options.seed"),
+    "unknown preset controller": ('preset = "paper-section7"\n[preset_options]\n'
+                                  'controller = "fuzzy"\n', "preset_options.controller"),
+    "bad mass range": ('preset = "paper-section7"\n[controller]\ntype = "asmc"\n'
+                       'design_model = "beam"\nmass_range = [0, -1]\n', "mass_range"),
+    "negative nominal viscous": ('preset = "paper-section7"\n[controller]\ntype = "asmc"\n'
+                                 'design_model = "beam"\nnominal_viscous = -5.0\n',
+                                 "controller.nominal_viscous"),
+    "reference slip for an unknown rail": (
+        'preset = "paper-section7"\n[controller]\ntype = "pi"\ndesign_model = "beam"\n'
+        'reference_slip = { icy = 0.1 }\n', "reference_slip.icy"),
+    "stop above start": ('preset = "paper-section7"\n[run]\nstop_speed_kmh = 150.0\n',
+                         "run.stop_speed_kmh"),
+    "fractional seed": ('preset = "paper-section7"\n[run]\nseed = 2.5\n', "run.seed"),
 }
 
 
@@ -131,6 +156,25 @@ def test_reproduce_refuses_bad_options(args, field, tmp_path):
     assert res.exit_code == 2
     assert field in res.output
     assert not out.exists()
+
+
+def test_unusable_output_folder_is_refused_before_running(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    res = CliRunner().invoke(main, ["simulate", os.path.join(EXAMPLES, "simulate-custom-lugre.toml"),
+                                    "--out", str(blocker / "sub")])
+    assert res.exit_code == 2
+    assert "--out" in res.output and "Traceback" not in res.output
+
+
+def test_record_interval_zero_records_every_step(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('preset = "paper-section7"\n[run]\nrecord_interval = 0.0\ndt = 0.001\n')
+    res = CliRunner().invoke(main, ["simulate", str(cfg), "--out", str(tmp_path / "o"),
+                                    "--no-plots"])
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(tmp_path / "o" / "timeseries.csv")
+    assert df.time_s.diff().dropna().max() == pytest.approx(0.001, rel=1e-6)
 
 
 def test_missing_config_file(tmp_path):

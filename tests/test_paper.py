@@ -1,7 +1,7 @@
 """The reconstructed values are reproducible from their stated derivations."""
 import numpy as np
 import pytest
-from scipy.optimize import brentq, least_squares
+from scipy.optimize import least_squares
 
 from railslip import paper
 from railslip.adhesion import BristleModel

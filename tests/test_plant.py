@@ -65,3 +65,43 @@ def test_no_nan_or_inf_anywhere(section7_results):
         for name, series in res.series.items():
             assert np.all(np.isfinite(series)), name
         assert res.success
+
+
+def test_lock_events_are_counted():
+    from railslip.actuator import Actuator
+    from railslip.adhesion import BeamModel
+    from railslip.controllers import PIController
+    from railslip.scenario import Scenario
+
+    beam = BeamModel()
+    sc = Scenario(controller=PIController(design_model=beam, kp=5000.0, ki=5000.0,
+                                          reference_slip={"dry": 0.99}),
+                  adhesion=beam, rail_levels={"dry": 1.0}, initial_speed=60 / 3.6,
+                  actuator=Actuator(0.0, 0.0, 20e3), random_force_std=0.0, max_time=60.0)
+    res = simulate(sc)
+    assert res.success
+    assert res.metrics["peak_slip_ratio"] > 0.95
+    assert res.metrics["wheel_lock_events"] == 1  # one entry, no re-arming while it stays
+
+
+def test_plant_step_holds_a_locked_wheel():
+    from railslip.plant import plant_step
+
+    M, J, r, N, dt = 3517.0, 60.0, 0.43, 34.5e3, 1e-3
+    mu_slide, slope = 0.2, 0.01
+    # a wheel at rest with a brake torque far above the adhesion torque stays at rest
+    v, w = 20.0, 0.0
+    for _ in range(100):
+        v_new, w_new, dsig, force = plant_step(v, w, M, J, r, 0.25, N, mu_slide, slope, 0.0,
+                                               0.0, 20e3, 0.0, dt)
+        assert w_new == 0.0
+        # eq. (4) with the adhesion force linearised over the step
+        assert (v_new - v) / dt == pytest.approx(-force / M, rel=1e-12)
+        assert dsig == pytest.approx(v_new - v, rel=1e-12)
+        v = v_new
+    assert v == pytest.approx(20.0 - 0.1 * mu_slide * N / M, rel=1e-3)
+    # a spinning wheel braked hard enough reaches rest within the step, not below it
+    v_new, w_new, dsig, _ = plant_step(20.0, 1.0, M, J, r, 0.25, N, mu_slide, slope, 0.0, 0.0,
+                                       1e6, 0.0, dt)
+    assert w_new == 0.0
+    assert dsig == pytest.approx((v_new - 20.0) + r * 1.0, rel=1e-12)

@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..validation import check_number
+
 ADHESION_MODELS = {}
 """Registry: model name -> class."""
 
@@ -52,13 +54,11 @@ class AdhesionModel(ABC):
     # ------------------------------------------------------------------ checks
     @staticmethod
     def _check_positive(field, value):
-        if not np.isfinite(value) or value <= 0:
-            raise ValueError(f"{field} must be a finite number > 0, got {value!r}")
+        check_number(field, value, low=0, low_open=True)
 
     @staticmethod
     def _check_nonnegative(field, value):
-        if not np.isfinite(value) or value < 0:
-            raise ValueError(f"{field} must be a finite number >= 0, got {value!r}")
+        check_number(field, value, low=0)
 
     # ------------------------------------------------------------------ API
     def to_dict(self):

@@ -27,6 +27,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..adhesion.kernels import adhesion_step
+from ..validation import check_number
 from .base import Controller, register
 
 ASMC = 1
@@ -119,8 +120,8 @@ class ASMController(Controller):
     reaching_d: float = 1.62
     reaching_k: float = 0.3
     rho: float = 1.65
-    boundary_layer: float = 0.1
-    adaptation_mass: float = 1e-6
+    boundary_layer: float = 1.0
+    adaptation_mass: float = 1e-7
     adaptation_viscous: float = 0.2
     nominal_mass: Optional[float] = None
     nominal_viscous: Optional[float] = None
@@ -139,6 +140,16 @@ class ASMController(Controller):
         for name in ("nominal_mass", "nominal_normal_force"):
             if getattr(self, name) is not None:
                 self._check(name, getattr(self, name), strict=True)
+        if self.nominal_viscous is not None:
+            self._check("nominal_viscous", self.nominal_viscous)
+        self._check("viscous_range", self.viscous_range)
+        try:
+            low, high = self.mass_range
+        except (TypeError, ValueError):
+            raise ValueError(f"controller.mass_range must be two numbers [low, high], got "
+                             f"{self.mass_range!r}") from None
+        check_number("controller.mass_range[0]", low, 0.0, 1.0, low_open=True)
+        check_number("controller.mass_range[1]", high, low=1.0)
 
     def parameters(self, vehicle, normal_force):
         mass_n = vehicle.mass if self.nominal_mass is None else self.nominal_mass

@@ -20,9 +20,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Mapping, Optional
 
-import numpy as np
-
 from ..adhesion import AdhesionModel, get_adhesion_model
+from ..validation import check_number
 
 CONTROLLERS = {}
 STATE_SIZE = 8
@@ -66,9 +65,7 @@ class Controller(ABC):
         if not isinstance(self.design_model, AdhesionModel):
             object.__setattr__(self, "design_model", get_adhesion_model(self.design_model))
         for cond, lam in (self.reference_slip or {}).items():
-            if not (0.0 < float(lam) < 1.0):
-                raise ValueError(f"controller.reference_slip.{cond} must be in (0, 1), "
-                                 f"got {lam!r}")
+            check_number(f"controller.reference_slip.{cond}", lam, 0.0, 1.0, True, True)
 
     @abstractmethod
     def parameters(self, vehicle, normal_force):
@@ -97,10 +94,7 @@ class Controller(ABC):
 
     @staticmethod
     def _check(name, value, low=0.0, strict=False):
-        ok = np.isfinite(value) and (value > low if strict else value >= low)
-        if not ok:
-            rel = ">" if strict else ">="
-            raise ValueError(f"controller.{name} must be {rel} {low}, got {value!r}")
+        check_number(f"controller.{name}", value, low=low, low_open=strict)
 
 
 def get_controller(controller, **params):

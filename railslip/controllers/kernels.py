@@ -1,6 +1,6 @@
 """Compiled dispatch over the registered controllers by kind code."""
 from .._numba import kernel
-from .asmc import ASMC, asmc_step
+from .asmc import asmc_step
 from .pi import PI, pi_step
 from .ramp import RAMP, ramp_step
 

@@ -18,6 +18,7 @@ Everything is converted to SI on reading. Every defect is reported as a
 :class:`RecordError` naming the file and the row (data rows counted from 1;
 the header is line 1 of the file, so row ``i`` is line ``i + 1``).
 """
+import csv
 import json
 import os
 import tomllib
@@ -128,11 +129,20 @@ def read_mapping_file(path):
             data = tomllib.loads(raw.decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not a valid mapping file: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: a mapping file holds the tables columns and units")
     extra = set(data) - {"columns", "units"}
     if extra:
         raise ValueError(f"{path}: unknown table(s) {', '.join(sorted(extra))}; allowed: "
                          f"columns, units")
-    return dict(data.get("columns", {})), dict(data.get("units", {}))
+    tables = []
+    for table in ("columns", "units"):
+        value = data.get(table, {})
+        if not isinstance(value, dict) or not all(
+                isinstance(k, str) and isinstance(v, str) for k, v in value.items()):
+            raise ValueError(f"{path}: {table} must be a table of quantity = \"name\" strings")
+        tables.append(dict(value))
+    return tables[0], tables[1]
 
 
 @dataclass
@@ -203,6 +213,12 @@ def read_record(path, mapping=None, wheel_radius=0.43, max_jitter=0.01):
         df = pd.read_csv(name, dtype=str, keep_default_na=False, skipinitialspace=True)
     except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise RecordError(f"{name}: not a readable CSV file ({exc})") from None
+    with open(name, newline="", encoding="utf-8", errors="replace") as fh:
+        header = [c.strip() for c in next(csv.reader(fh), [])]
+    doubled = sorted({c for c in header if header.count(c) > 1})
+    if doubled:
+        raise RecordError(f"{name}: row 0 (header, line 1): column(s) "
+                          f"{', '.join(repr(c) for c in doubled)} appear more than once")
     df.columns = [c.strip() for c in df.columns]
     missing = [f"{mapping.columns[q]!r} ({q})" for q in QUANTITIES
                if mapping.columns[q] not in df.columns]

@@ -45,7 +45,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .. import presets  # noqa: F401  (registers the presets)
-from ..config import Config, ConfigError, _pydantic_message, scenario_from_config
+from ..config import ConfigError, _pydantic_message, config_from_dict
 
 
 class SpecError(ValueError):
@@ -195,16 +195,7 @@ def _section_from_scenario(section, sc):
 
 def config_to_scenario(data, source="base"):
     """Build a Scenario from a configuration as a dict (raises :class:`ConfigError`)."""
-    try:
-        cfg = Config(**data)
-    except ValidationError as exc:
-        raise ConfigError(f"{source}: {_pydantic_message(exc)}") from None
-    except TypeError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
-    try:
-        return scenario_from_config(cfg)
-    except ConfigError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
+    return config_from_dict(data, source)
 
 
 # --------------------------------------------------------------------- the plan

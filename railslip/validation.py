@@ -1,0 +1,42 @@
+"""One place for checking user-supplied numbers, so every message reads alike.
+
+``check_number("vehicle.mass", value, low=0, low_open=True)`` returns the value
+as a float or raises ``ValueError("vehicle.mass must be a finite number > 0, got -1")``.
+Booleans and strings are refused (TOML's ``true`` is not a mass).
+"""
+import math
+import numbers
+
+
+def _range_text(low, high, low_open, high_open):
+    if low is not None and high is not None:
+        return f" in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    if low is not None:
+        return f" {'>' if low_open else '>='} {low:g}"
+    if high is not None:
+        return f" {'<' if high_open else '<='} {high:g}"
+    return ""
+
+
+def check_number(name, value, low=None, high=None, low_open=False, high_open=False):
+    """Return ``value`` as a float if it is a finite real number in range, else raise.
+
+    Parameters
+    ----------
+    name : str
+        Field name used in the message.
+    value : object
+        What the user gave.
+    low, high : float, optional
+        Bounds; ``low_open`` / ``high_open`` make them strict.
+    """
+    text = _range_text(low, high, low_open, high_open)
+    ok = (isinstance(value, numbers.Real) and not isinstance(value, bool)
+          and math.isfinite(value))
+    if ok and low is not None:
+        ok = value > low if low_open else value >= low
+    if ok and high is not None:
+        ok = value < high if high_open else value <= high
+    if not ok:
+        raise ValueError(f"{name} must be a finite number{text}, got {value!r}")
+    return float(value)
