@@ -17,6 +17,7 @@ from .result import SimulationResult
 from .scenario import SCENARIOS, Event, Scenario, get_scenario
 from . import presets  # noqa: E402,F401  (registers the named scenarios)
 from .simulation import simulate
+from .batch import run_batch
 
 try:
     __version__ = version("railslip")
@@ -27,4 +28,4 @@ __all__ = ["ADHESION_MODELS", "ASMController", "Actuator", "AdhesionModel", "Adh
            "BeamModel", "BristleModel", "CONTROLLERS", "CaliperDisturbance", "Controller",
            "DahlModel", "Event", "LuGreModel", "PIController", "SCENARIOS", "Scenario",
            "Sensors", "SimulationResult", "Vehicle", "get_adhesion_model", "get_controller",
-           "get_scenario", "simulate"]
+           "get_scenario", "run_batch", "simulate"]
