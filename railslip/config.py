@@ -299,22 +299,28 @@ def config_from_dict(data, source="<dict>", record_interval_default=None):
         raise ConfigError(f"{source}: {exc}") from None
 
 
+def read_toml(text=None, source="<string>", path=None, error=ConfigError):
+    """TOML text (or the file at ``path``) as a dict; ``error`` names what went wrong."""
+    if path is not None:
+        source = str(path)
+        try:
+            with open(path, "rb") as fh:
+                text = fh.read().decode("utf-8")
+        except OSError as exc:
+            raise error(f"{path}: cannot read: {exc.strerror}") from None
+        except UnicodeDecodeError:
+            raise error(f"{path}: not UTF-8 text") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{source}: TOML syntax error: {exc}") from None
+
+
 def parse_config(text, source="<string>", record_interval_default=None):
     """Parse TOML text into a :class:`Scenario` (raises :class:`ConfigError`)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: TOML syntax error: {exc}") from None
-    return config_from_dict(data, source, record_interval_default)
+    return config_from_dict(read_toml(text, source), source, record_interval_default)
 
 
 def load_config(path, record_interval_default=None):
     """Read and check a TOML file; returns a :class:`Scenario`."""
-    try:
-        with open(path, "rb") as fh:
-            text = fh.read().decode("utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not UTF-8 text") from None
-    return parse_config(text, str(path), record_interval_default)
+    return config_from_dict(read_toml(path=path), str(path), record_interval_default)

@@ -37,7 +37,6 @@ import itertools
 import json
 import math
 import re
-import tomllib
 from dataclasses import asdict, dataclass, fields
 from typing import Any, List, Literal, Optional
 
@@ -45,7 +44,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .. import presets  # noqa: F401  (registers the presets)
-from ..config import ConfigError, _pydantic_message, config_from_dict
+from ..config import ConfigError, _pydantic_message, config_from_dict, read_toml
 
 
 class SpecError(ValueError):
@@ -402,23 +401,12 @@ def _extremes(axis):
 
 def parse_spec(text, source="<spec>"):
     """Parse and validate a sweep spec from TOML text (raises :class:`SpecError`)."""
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{source}: TOML syntax error: {exc}") from None
-    return SweepPlan(raw, source)
+    return SweepPlan(read_toml(text, source, error=SpecError), source)
 
 
 def load_spec(path):
     """Read and validate a sweep spec file; returns a :class:`SweepPlan`."""
-    try:
-        with open(path, "rb") as fh:
-            text = fh.read().decode("utf-8")
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise SpecError(f"{path}: not UTF-8 text") from None
-    return parse_spec(text, str(path))
+    return SweepPlan(read_toml(path=path, error=SpecError), str(path))
 
 
 @functools.lru_cache(maxsize=8)
