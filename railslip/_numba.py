@@ -5,15 +5,36 @@ compilation (seconds), later runs load the cached machine code. numba checks a
 cached kernel against its own source file only, not against the kernels it
 inlines from other modules; so the cache lives in a folder named after a hash
 of the whole package's source, and any edit anywhere gives a fresh cache.
-Set ``NUMBA_CACHE_DIR`` to choose the folder yourself.
+Set ``NUMBA_CACHE_DIR`` to choose the folder yourself. Folders of other source
+versions untouched for :data:`STALE_DAYS` days are removed when a new one is made.
 """
 import hashlib
 import os
 import pathlib
+import shutil
 import tempfile
+import time
 
 from numba import njit as _njit
 from numba.core import config as _config
+
+
+STALE_DAYS = 14
+
+
+def _prune(parent, keep):
+    """Remove cache folders of other source versions not used for STALE_DAYS days."""
+    limit = time.time() - STALE_DAYS * 86400
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return
+    for entry in entries:
+        try:
+            if entry.name != keep and entry.is_dir() and entry.stat().st_mtime < limit:
+                shutil.rmtree(entry.path, ignore_errors=True)
+        except OSError:
+            continue
 
 
 def _cache_dir():
@@ -23,9 +44,13 @@ def _cache_dir():
         digest.update(path.read_bytes())
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     for root in (base, tempfile.gettempdir()):
-        folder = os.path.join(root, "railslip", "numba", digest.hexdigest()[:16])
+        parent = os.path.join(root, "railslip", "numba")
+        folder = os.path.join(parent, digest.hexdigest()[:16])
         try:
-            os.makedirs(folder, exist_ok=True)
+            if not os.path.isdir(folder):
+                os.makedirs(folder, exist_ok=True)
+                _prune(parent, os.path.basename(folder))
+            os.utime(folder)  # mark as used
             probe = os.path.join(folder, ".write-test")
             with open(probe, "w"):
                 pass
