@@ -8,6 +8,7 @@ of the whole package's source, and any edit anywhere gives a fresh cache.
 Set ``NUMBA_CACHE_DIR`` to choose the folder yourself. Folders of other source
 versions untouched for :data:`STALE_DAYS` days are removed when a new one is made.
 """
+import functools
 import hashlib
 import os
 import pathlib
@@ -37,15 +38,21 @@ def _prune(parent, keep):
             continue
 
 
-def _cache_dir():
+@functools.lru_cache(maxsize=1)
+def source_digest():
+    """Hex digest of the whole package's source (its files' names and contents)."""
     digest = hashlib.sha1()
     for path in sorted(pathlib.Path(__file__).parent.rglob("*.py")):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def _cache_dir():
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     for root in (base, tempfile.gettempdir()):
         parent = os.path.join(root, "railslip", "numba")
-        folder = os.path.join(parent, digest.hexdigest()[:16])
+        folder = os.path.join(parent, source_digest()[:16])
         try:
             if not os.path.isdir(folder):
                 os.makedirs(folder, exist_ok=True)
