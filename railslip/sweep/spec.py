@@ -38,13 +38,16 @@ import json
 import math
 import re
 from dataclasses import asdict, dataclass, fields
-from typing import Any, List, Literal, Optional
+from typing import Any, List, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .. import presets  # noqa: F401  (registers the presets)
-from ..config import ConfigError, _pydantic_message, config_from_dict, read_toml
+from .. import __version__, presets  # noqa: F401  (registers the presets)
+from .._numba import source_digest
+from ..config import ConfigError, config_from_dict, read_toml
+from ..engine import METRICS
+from ..validation import check_number
 
 
 class SpecError(ValueError):
@@ -53,21 +56,64 @@ class SpecError(ValueError):
 
 _PATH = re.compile(r"^[A-Za-z_]\w*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*$")
 
+MAX_STEPS = 10 ** 8
+"""Most steps of one run (``run.max_time / run.dt``, and random-force samples)."""
+MAX_DELAY_STEPS = 10 ** 7
+"""Most steps of actuator dead time (``actuator.dead_time / run.dt``)."""
+MAX_SEED = 2 ** 64 - 1
+"""Largest noise seed a sweep stores (``run.seed`` is a uint64 column)."""
+RESERVED = frozenset({"run", "group", "sample", "status", "error", "label", "metric",
+                      "runs", "failed", "mean", "p5", "p50", "p95", *METRICS})
+"""Column names of the results and of the summary that an axis may not take."""
+
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # strict, as the configuration sections: "10" and true are not numbers, 10.0 is
+    # not a count; NaN and infinities are refused
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+def _kind(value):
+    """Type of a TOML value as the spec's messages name it."""
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, dict):
+        return "table"
+    if isinstance(value, list):
+        return "array"
+    return type(value).__name__
+
+
+def _one_kind(values):
+    kinds = sorted({_kind(v) for v in values}, key=[_kind(v) for v in values].index)
+    if len(kinds) > 1:
+        raise ValueError(f"values: all values of an axis must have one type (a results "
+                         f"column holds them), got {' and '.join(kinds)}")
+    return kinds[0]
 
 
 class GridAxis(_Strict):
     parameter: str
     values: List[Any] = Field(min_length=1)
 
+    @model_validator(mode="after")
+    def _check(self):
+        _one_kind(self.values)
+        return self
+
+
+Number = Union[int, float]
+
 
 class MonteCarloAxis(_Strict):
     parameter: str
     distribution: Literal["uniform", "normal", "lognormal", "choice", "integers"]
-    low: Optional[float] = None
-    high: Optional[float] = None
+    low: Optional[Number] = None
+    high: Optional[Number] = None
     mean: Optional[float] = None
     std: Optional[float] = Field(None, ge=0)
     median: Optional[float] = Field(None, gt=0)
@@ -93,11 +139,29 @@ class MonteCarloAxis(_Strict):
                 raise ValueError(f"{name}: not used by distribution {self.distribution!r} "
                                  f"(uses {', '.join(sorted(allowed - {'parameter', 'distribution'}))})")
         if self.low is not None and self.high is not None and not self.low <= self.high:
-            raise ValueError(f"low must be <= high (got {self.low} > {self.high})")
+            raise ValueError(f"low: must be <= high (got {self.low} > {self.high})")
+        if self.distribution == "integers":
+            lo, hi = math.ceil(self.low), math.floor(self.high)
+            if lo > hi:
+                raise ValueError(f"low: no integer lies in [low, high] = [{self.low}, "
+                                 f"{self.high}]")
+            if lo < -2 ** 63 or hi > 2 ** 63 - 1:
+                raise ValueError("low: integers draws lie in [-2^63, 2^63 - 1]")
+        if self.distribution == "normal" and not math.isfinite(abs(self.mean)
+                                                               + 6 * self.std):
+            raise ValueError("std: too large: mean +- 6 std must be finite")
+        if self.distribution == "lognormal" and \
+                math.log(self.median) + 6 * self.sigma > math.log(np.finfo(float).max):
+            raise ValueError("sigma: too large: median * exp(6 sigma) overflows (need "
+                             f"ln(median) + 6 sigma <= {math.log(np.finfo(float).max):.1f})")
+        if self.values is not None:
+            _one_kind(self.values)
         if self.weights is not None:
-            if len(self.weights) != len(self.values) or min(self.weights) < 0 \
-                    or sum(self.weights) <= 0:
-                raise ValueError("weights: one non-negative weight per value, not all 0")
+            if len(self.weights) != len(self.values):
+                raise ValueError(f"weights: one weight per value ({len(self.values)}), got "
+                                 f"{len(self.weights)}")
+            if min(self.weights) < 0 or not 0 < math.fsum(self.weights) < math.inf:
+                raise ValueError("weights: finite numbers >= 0 with a positive, finite sum")
         return self
 
 
@@ -111,6 +175,38 @@ class SweepSection(_Strict):
     base: dict
     grid: List[GridAxis] = []
     monte_carlo: List[MonteCarloAxis] = []
+
+
+def _where(loc):
+    """``("monte_carlo", 0, "low")`` -> ``"monte_carlo[0].low"``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part not in ("int", "float"):  # members of a Union[int, float]
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _spec_message(err):
+    """One line of a pydantic error of the spec: ``<field>: <what is allowed>``."""
+    first = err.errors()[0]
+    loc = _where(first["loc"])
+    kind = first["type"]
+    if kind == "extra_forbidden":
+        return f"{loc}: unknown field"
+    if kind == "missing":
+        return f"{loc}: required"
+    if kind == "value_error":  # our validators: "<field>: <message>"
+        msg = str(first.get("ctx", {}).get("error", first["msg"]))
+        return f"{loc}.{msg}" if loc else msg
+    msg = first["msg"]
+    if any(p in ("int", "float") for p in first["loc"]):
+        msg = "Input should be a finite number"
+    got = first.get("input")
+    if isinstance(got, (dict, list)):
+        return f"{loc}: {msg}"
+    return f"{loc}: {msg} (got {got!r})"
 
 
 # --------------------------------------------------------------------- paths
@@ -225,7 +321,7 @@ class SweepPlan:
         try:
             self.spec = SweepSection(**raw)
         except ValidationError as exc:
-            raise SpecError(f"{source}: {_pydantic_message(exc)}") from None
+            raise SpecError(f"{source}: {_spec_message(exc)}") from None
         self.base = self.spec.base
         self.runs_per_group = self.spec.runs
         self.grid = self.spec.grid
@@ -238,6 +334,18 @@ class SweepPlan:
                     self._tokens[axis.parameter] = parse_path(axis.parameter)
                 except ValueError as exc:
                     raise SpecError(f"{source}: {kind}[{i}].parameter: {exc}") from None
+        for kind, axes in (("grid", self.grid), ("monte_carlo", self.monte_carlo)):
+            for i, axis in enumerate(axes):
+                if axis.parameter in RESERVED:
+                    raise SpecError(
+                        f"{source}: {kind}[{i}].parameter: {axis.parameter!r} is a column "
+                        "of the results (run, group, sample, status, error, the metrics and "
+                        "the summary's columns); sweep a value inside a section, e.g. "
+                        "run.dt")
+        self._json_axes = {a.parameter for a in self.grid if _kind(a.values[0])
+                           in ("table", "array")}
+        self._json_axes |= {a.parameter for a in self.monte_carlo if a.values is not None
+                            and _kind(a.values[0]) in ("table", "array")}
         if len(set(self.axes)) != len(self.axes):
             dup = sorted({p for p in self.axes if self.axes.count(p) > 1})
             raise SpecError(f"{source}: parameter {dup[0]!r} is on more than one axis")
@@ -249,7 +357,8 @@ class SweepPlan:
         self._cache = {}
         try:
             self.base_scenario = config_to_scenario(copy.deepcopy(self.base), "base")
-        except ConfigError as exc:
+            _check_size(self.base_scenario)
+        except (ConfigError, ValueError) as exc:
             raise SpecError(f"{source}: {exc}") from None
         self.grid_points = list(itertools.product(*[a.values for a in self.grid]))
         self.n_groups = len(self.grid_points)
@@ -259,9 +368,15 @@ class SweepPlan:
     # ------------------------------------------------------------ identity
     @functools.cached_property
     def fingerprint(self):
-        """Hash of everything that defines the runs (not chunking or workers)."""
+        """Hash of everything that defines the runs (not chunking or workers).
+
+        Includes the railslip version and a digest of the package's source, so
+        results of another version (other presets, models or kernels) are never
+        mixed with these.
+        """
         keep = {k: v for k, v in self.raw.items()
                 if k not in ("chunk_size", "description", "name")}
+        keep["railslip"] = {"version": __version__, "source": source_digest()}
         text = json.dumps(keep, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -281,8 +396,14 @@ class SweepPlan:
             out[axis.parameter] = _draw(axis, rng)
         if self.noise_seed == "per-run":
             out["run.seed"] = int(np.random.SeedSequence([self.spec.seed, sample, 1])
-                                  .generate_state(1, np.uint32)[0])
+                                  .generate_state(1, np.uint64)[0])  # 64 bits
         return out
+
+    def column(self, parameter, value):
+        """``value`` of axis ``parameter`` as stored in the results (tables as JSON text)."""
+        if parameter in self._json_axes:
+            return json.dumps(value, sort_keys=True, default=str)
+        return value
 
     def run(self, index):
         """The :class:`Run` with global index ``index``."""
@@ -314,12 +435,23 @@ class SweepPlan:
             for s in need:
                 _set(data, s.split("."), copy.deepcopy(_section_from_scenario(s, ref)), s)
         if "actuator.dead_time" in values:
-            dt = values.get("run.dt", data.get("run", {}).get("dt")) or ref.dt
-            steps = round(float(values["actuator.dead_time"]) / float(dt))
-            values["actuator.dead_time"] = steps * float(dt)
+            dead = check_number("actuator.dead_time", values["actuator.dead_time"], low=0)
+            dt = values.get("run.dt", (data.get("run") or {}).get("dt"))
+            dt = ref.dt if dt is None else dt
+            try:
+                dt = check_number("run.dt", dt, low=0, low_open=True)
+            except ValueError:
+                pass  # not snapped; the configuration check names run.dt
+            else:
+                if dead / dt > MAX_DELAY_STEPS:
+                    raise ValueError(f"actuator.dead_time: at most {MAX_DELAY_STEPS:.0e} steps "
+                                     f"of run.dt, got {dead} s / {dt} s = {dead / dt:.3g}")
+                values["actuator.dead_time"] = round(dead / dt) * dt
         for p, v in values.items():
             _set(data, tokens[p], v, p)
-        return config_to_scenario(data, "run"), values
+        sc = config_to_scenario(data, "run")
+        _check_size(sc)
+        return sc, values
 
     def _reference(self, data):
         """Scenario of a base-like configuration, cached (grid points repeat)."""
@@ -332,20 +464,71 @@ class SweepPlan:
 
     # ------------------------------------------------------------ validation
     def _validate_axes(self):
-        """Each axis value on its own, at the extremes of each distribution, must build."""
-        for i, axis in enumerate(self.grid):
-            for k, value in enumerate(axis.values):
-                self._probe(f"grid[{i}].values[{k}]", axis.parameter, value)
-        for i, axis in enumerate(self.monte_carlo):
-            for name, value in _extremes(axis):
-                self._probe(f"monte_carlo[{i}].{name}", axis.parameter, value)
+        """Each axis value on its own, at the extremes of each distribution, must build.
+
+        A swept dead time is snapped to each run's ``dt``; so while another axis
+        is probed, a swept dead time takes its first value (snapped too), as in
+        every actual run, instead of the base's.
+        """
+        self._check_rail_levels()
+        probes = [(f"grid[{i}].values[{k}]", axis.parameter, value)
+                  for i, axis in enumerate(self.grid) for k, value in enumerate(axis.values)]
+        probes += [(f"monte_carlo[{i}].{name}", axis.parameter, value)
+                   for i, axis in enumerate(self.monte_carlo) for name, value in _extremes(axis)]
+        # the dead time's own values first: then its first value can go with the others
+        probes.sort(key=lambda p: p[1] != "actuator.dead_time")
+        self._dead = None
+        for where, parameter, value in probes:
+            self._probe(where, parameter, value)
+            if parameter == "actuator.dead_time" and self._dead is None:
+                self._dead = value
 
     def _probe(self, where, parameter, value):
+        values = {parameter: value}
+        if self._dead is not None and parameter != "actuator.dead_time":
+            values["actuator.dead_time"] = self._dead
         try:
-            self.scenario({parameter: value})
-        except (ConfigError, ValueError, TypeError) as exc:
+            self.scenario(values)
+        except (ConfigError, ValueError, TypeError, OverflowError) as exc:
             raise SpecError(f"{self.source}: {where} ({parameter} = {value!r}): "
                             f"{_strip(str(exc))}") from None
+
+    def _check_rail_levels(self):
+        """A level under rail.levels must be a condition some run uses."""
+        sc = self.base_scenario
+        used = {sc.initial_rail} | {e.rail for e in sc.events if e.rail}
+        for axis in self.grid:
+            if axis.parameter == "rail.initial" or re.fullmatch(r"events\[\d+\]\.rail",
+                                                               axis.parameter):
+                used |= {v for v in axis.values if isinstance(v, str)}
+        for axis in self.monte_carlo:
+            if axis.values is not None and (axis.parameter == "rail.initial" or re.fullmatch(
+                    r"events\[\d+\]\.rail", axis.parameter)):
+                used |= {v for v in axis.values if isinstance(v, str)}
+        for kind, axes in (("grid", self.grid), ("monte_carlo", self.monte_carlo)):
+            for i, axis in enumerate(axes):
+                t = self._tokens[axis.parameter]
+                if len(t) == 3 and t[:2] == ["rail", "levels"] and t[2] not in used:
+                    raise SpecError(
+                        f"{self.source}: {kind}[{i}].parameter: {axis.parameter}: no run uses "
+                        f"the rail condition {t[2]!r} (rail.initial and the events use "
+                        f"{', '.join(sorted(used))})")
+
+
+def _check_size(sc):
+    """Refuse a run whose arrays would not fit (``ValueError`` naming the fields)."""
+    steps = sc.max_time / sc.dt
+    if steps > MAX_STEPS:
+        raise ValueError(f"run.max_time / run.dt: at most {MAX_STEPS:.0e} steps per run, got "
+                         f"{sc.max_time} s / {sc.dt} s = {steps:.3g}")
+    if sc.random_force_std > 0 and sc.max_time / sc.random_force_interval > MAX_STEPS:
+        raise ValueError(f"noise.random_force_interval: at most {MAX_STEPS:.0e} random-force "
+                         f"samples per run, got {sc.max_time} s / {sc.random_force_interval} s")
+    if sc.actuator.dead_time / sc.dt > MAX_DELAY_STEPS:
+        raise ValueError(f"actuator.dead_time: at most {MAX_DELAY_STEPS:.0e} steps of run.dt, "
+                         f"got {sc.actuator.dead_time} s / {sc.dt} s")
+    if sc.seed > MAX_SEED:
+        raise ValueError(f"run.seed: a sweep stores seeds up to 2^64 - 1, got {sc.seed}")
 
 
 def _strip(msg):
@@ -366,7 +549,8 @@ def _draw(axis, rng):
     if d == "uniform":
         return float(rng.uniform(axis.low, axis.high))
     if d == "integers":
-        return int(rng.integers(math.ceil(axis.low), math.floor(axis.high), endpoint=True))
+        return int(rng.integers(math.ceil(axis.low), math.floor(axis.high), endpoint=True,
+                                dtype=np.int64))
     if d == "choice":
         p = None if axis.weights is None else np.asarray(axis.weights) / sum(axis.weights)
         value = axis.values[int(rng.choice(len(axis.values), p=p))]
@@ -374,18 +558,21 @@ def _draw(axis, rng):
     if d == "normal":
         x = float(rng.normal(axis.mean, axis.std))
     else:
-        x = float(axis.median * np.exp(rng.normal(0.0, axis.sigma)))
+        with np.errstate(over="ignore"):  # beyond 6 sigma; clipped to high if given
+            x = float(axis.median * np.exp(rng.normal(0.0, axis.sigma)))
     if axis.low is not None:
-        x = max(x, axis.low)
+        x = max(x, float(axis.low))
     if axis.high is not None:
-        x = min(x, axis.high)
+        x = min(x, float(axis.high))
     return x
 
 
 def _extremes(axis):
     d = axis.distribution
-    if d in ("uniform", "integers"):
+    if d == "uniform":
         return [("low", axis.low), ("high", axis.high)]
+    if d == "integers":
+        return [("low", math.ceil(axis.low)), ("high", math.floor(axis.high))]
     if d == "choice":
         return [(f"values[{k}]", v) for k, v in enumerate(axis.values)]
     if d == "normal":
@@ -393,8 +580,8 @@ def _extremes(axis):
         hi = axis.high if axis.high is not None else axis.mean + 6 * axis.std
         return [("mean", axis.mean), ("low" if axis.low is not None else "mean - 6 std", lo),
                 ("high" if axis.high is not None else "mean + 6 std", hi)]
-    lo = axis.low if axis.low is not None else axis.median * np.exp(-6 * axis.sigma)
-    hi = axis.high if axis.high is not None else axis.median * np.exp(6 * axis.sigma)
+    lo = axis.low if axis.low is not None else axis.median * math.exp(-6 * axis.sigma)
+    hi = axis.high if axis.high is not None else axis.median * math.exp(6 * axis.sigma)
     return [("median", axis.median), ("low" if axis.low is not None else "median e^-6sigma", lo),
             ("high" if axis.high is not None else "median e^6sigma", hi)]
 
