@@ -417,8 +417,7 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
     max_time reached, a parameter combination that cannot be built) are rows
     with their status and error; they do not stop the sweep.
     """
-    from .sweep import (SpecError, StoreError, load_spec, print_summary, run_sweep,
-                        summarize, write_figures, write_provenance)
+    from .sweep import SchedulerError, SpecError, connect, load_spec
 
     if not str(out).endswith(".parquet"):
         raise UserError(f"--out: must be a .parquet file, got {out!r}")
@@ -426,8 +425,62 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
         plan = load_spec(spec)
     except SpecError as exc:
         raise UserError(str(exc)) from None
+    client = None
+    if scheduler:
+        try:
+            client = connect(scheduler)
+        except SchedulerError as exc:
+            raise UserError(str(exc)) from None
+    try:
+        _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
+               quiet)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _check_sweep_out(out, fig_dir, plots):
+    """Refuse an unusable --out (and --figures) before a sweep computes anything."""
+    folder = os.path.dirname(os.path.abspath(out))
+    _make_out_dir(folder)
+    probe = os.path.join(folder, f".railslip-write-test-{os.getpid()}")
+    try:
+        with open(probe, "w"):
+            pass
+        os.remove(probe)
+    except OSError as exc:
+        raise UserError(f"--out: folder {folder} is not writable: {exc.strerror}") from None
+    stem = os.path.splitext(out)[0]
+    parts = out + ".parts"
+    if os.path.exists(parts) and not os.path.isdir(parts):
+        raise UserError(f"--out: {parts} exists and is not a folder (the sweep keeps its "
+                        "finished chunks there); remove it or choose another --out")
+    if os.path.isdir(parts) and not os.access(parts, os.W_OK):
+        raise UserError(f"--out: folder {parts} is not writable")
+    for path in (stem + ".summary.csv", stem + ".spec.json"):
+        if os.path.isdir(path):
+            raise UserError(f"--out: {path} (written next to OUT) is a folder")
+    figures = fig_dir or stem + "-figures"
+    if plots and os.path.exists(figures) and not os.path.isdir(figures):
+        raise UserError(f"--figures: {figures} exists and is not a folder; pass --figures DIR "
+                        "or --no-plots")
+
+
+def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
+           quiet):
+    from .sweep import StoreError, print_summary, run_sweep, summarize, write_figures
+    from .sweep import write_provenance
+    from .sweep.runner import default_workers, effective_workers
+
+    _check_sweep_out(out, fig_dir, not no_plots)
     con = _console()
-    where = scheduler or f"{workers or 'all'} local core(s)"
+    if scheduler:
+        where = scheduler
+    else:
+        n = effective_workers(workers)
+        where = f"{n} local thread(s)"
+        if workers is not None and workers > n:
+            where += f" (--workers {workers} reduced to the {default_workers()} cores)"
     if not quiet:
         con.print(f"sweep {plan.name!r}: {plan.total} runs ({plan.n_groups} group(s) x "
                   f"{plan.runs_per_group}) on {where}")
@@ -457,9 +510,14 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
             progress.update(task, completed=done - state["offset"])
 
         progress.start()
+
+    def warn(msg):
+        click.echo(f"warning: {msg}", err=True)
+
     try:
-        outcome = run_sweep(plan, out, workers=workers, scheduler=scheduler,
-                            chunk_size=chunk_size, overwrite=overwrite, progress=progress_cb)
+        outcome = run_sweep(plan, out, workers=workers, scheduler=client,
+                            chunk_size=chunk_size, overwrite=overwrite, progress=progress_cb,
+                            warn=warn)
     except StoreError as exc:
         raise UserError(str(exc)) from None
     except KeyboardInterrupt:
@@ -468,10 +526,6 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
         click.echo(f"interrupted: the finished chunks are kept in {out}.parts/; run the same "
                    "command again to compute only the missing runs", err=True)
         sys.exit(130)
-    except OSError as exc:
-        if scheduler:
-            raise UserError(f"--scheduler: cannot reach {scheduler}: {exc}") from None
-        raise
     finally:
         if progress is not None:
             progress.stop()

@@ -10,11 +10,12 @@
 - :mod:`.summary` gives per-group statistics and figures.
 """
 from .execute import METRIC_COLUMNS, SUMMARY_METRICS, run_chunk
-from .runner import SweepOutcome, run_sweep, write_provenance
+from .runner import SchedulerError, SweepOutcome, connect, run_sweep, write_provenance
 from .spec import SpecError, SweepPlan, load_spec, parse_spec
 from .store import ChunkStore, StoreError
 from .summary import print_summary, summarize, write_figures
 
-__all__ = ["ChunkStore", "METRIC_COLUMNS", "SUMMARY_METRICS", "SpecError", "StoreError",
-           "SweepOutcome", "SweepPlan", "load_spec", "parse_spec", "print_summary",
-           "run_chunk", "run_sweep", "summarize", "write_figures", "write_provenance"]
+__all__ = ["ChunkStore", "METRIC_COLUMNS", "SUMMARY_METRICS", "SchedulerError", "SpecError",
+           "StoreError", "SweepOutcome", "SweepPlan", "connect", "load_spec", "parse_spec",
+           "print_summary", "run_chunk", "run_sweep", "summarize", "write_figures",
+           "write_provenance"]

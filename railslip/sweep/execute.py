@@ -5,7 +5,9 @@ packs the kernel inputs (Python, holds the GIL); :func:`execute_chunk` runs the
 compiled batch (releases the GIL) and returns one row per run, in index order.
 A run whose scenario cannot be built is a row with status ``invalid`` and the
 error; a run that ends with a NaN state or at ``max_time`` is a row with status
-``nonfinite`` or ``timeout`` and its message. Nothing is dropped.
+``nonfinite`` or ``timeout`` and its message. If the compiled batch raises, the
+chunk is run again one run at a time and the runs that raise on their own are
+rows with status ``failed`` and the exception. Nothing is dropped.
 """
 import threading
 import time
@@ -17,7 +19,7 @@ import pandas as pd
 from ..batch import PackedBatch, run_packed
 from ..engine import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 from ..simulation import kernel_inputs
-from .spec import plan_from_json
+from .spec import MAX_SEED, plan_from_json
 
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite", STATUS_TIMEOUT: "timeout"}
 METRIC_COLUMNS = tuple(m for m in METRICS if m != "status")
@@ -44,7 +46,7 @@ class PreparedChunk:
             except (ValueError, TypeError, MemoryError, OverflowError) as exc:
                 self.values.append(run.values)
                 self.errors.append(f"{type(exc).__name__}: {exc}")
-                self.seeds.append(run.values.get("run.seed", np.nan))
+                self.seeds.append(run.values.get("run.seed"))
                 continue
             self.values.append(values)
             self.errors.append(None)
@@ -60,10 +62,35 @@ def prepare_chunk(plan, indices):
     return PreparedChunk(plan, indices)
 
 
+def _one_by_one(plan, prepared, parallel, threads):
+    """Metrics of the chunk's built runs, each run alone; ``{position: error}`` of failures."""
+    metrics = np.full((len(prepared.ok), len(METRICS)), np.nan)
+    failed = {}
+    for k, pos in enumerate(prepared.ok):
+        try:
+            scenario, _ = plan.scenario(prepared.runs[pos].values)
+            inp, r = kernel_inputs(scenario, record=False)
+            metrics[k] = run_packed(PackedBatch([inp], [r]), False, parallel, threads)[0][0]
+        except Exception as exc:  # noqa: BLE001  (recorded in the row, the sweep goes on)
+            failed[pos] = f"the compiled kernel raised {type(exc).__name__}: {exc}"
+    return metrics, failed
+
+
+def _seed_column(seeds):
+    """Noise seeds as a nullable uint64 column (no float rounding above 2^53)."""
+    ok = [s if isinstance(s, (int, np.integer)) and not isinstance(s, bool)
+          and 0 <= s <= MAX_SEED else None for s in seeds]
+    return pd.array(ok, dtype="UInt64")
+
+
 def execute_chunk(plan, prepared, parallel=True, threads=None):
     """Run a prepared chunk; returns its rows as a :class:`pandas.DataFrame`."""
     t0 = time.perf_counter()
-    metrics, _, _ = run_packed(prepared.packed, False, parallel, threads)
+    failed = {}
+    try:
+        metrics, _, _ = run_packed(prepared.packed, False, parallel, threads)
+    except Exception:  # noqa: BLE001  (find the culprit runs and record them)
+        metrics, failed = _one_by_one(plan, prepared, parallel, threads)
     elapsed = time.perf_counter() - t0
     n = len(prepared.runs)
     full = np.full((n, len(METRICS)), np.nan)
@@ -74,13 +101,17 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
             "group": np.array([r.group for r in prepared.runs], dtype=np.int64),
             "sample": np.array([r.sample for r in prepared.runs], dtype=np.int64)}
     for p in plan.axes:
-        rows[p] = [v.get(p) for v in prepared.values]
-    rows["run.seed"] = np.array(prepared.seeds, dtype=float)
+        rows[p] = [plan.column(p, v.get(p)) for v in prepared.values]
+    rows["run.seed"] = _seed_column(prepared.seeds)
     status, message = [], []
     for i in range(n):
         if prepared.errors[i] is not None:
             status.append("invalid")
             message.append(prepared.errors[i])
+            continue
+        if i in failed:
+            status.append("failed")
+            message.append(failed[i])
             continue
         code = int(full[i, status_col])
         status.append(STATUS_NAMES[code])

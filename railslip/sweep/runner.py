@@ -1,10 +1,14 @@
 """Execute a sweep: local (all cores) or on a Dask distributed cluster, with resume.
 
 Local: chunks run one after another in this process, each on all cores (the
-batch engine's ``prange`` loop). Dask: each chunk is a task; a worker runs it with the serial kernel (the
-cluster's workers and threads give the parallelism) and sends back its rows;
-this process writes each chunk as it arrives. Either way the rows of a run are
-a function of the spec and the run index only.
+batch engine's ``prange`` loop). Dask: each chunk is a task; a worker runs it on
+one thread (:func:`railslip.sweep.execute.run_chunk_remote`: the ``prange``
+kernel limited to one thread where numba's threading layer allows concurrent
+calls, else the serial kernel; the cluster's workers and threads give the
+parallelism) and sends back its rows; this process writes each chunk as it
+arrives. Either way the rows of a run are a function of the spec and the run
+index only. This process owns the output for the whole call (see
+:class:`railslip.sweep.store.ChunkStore`).
 """
 import json
 import math
@@ -18,11 +22,41 @@ from .store import ChunkStore
 DEFAULT_CHUNK = 100
 
 
+class SchedulerError(ValueError):
+    """The Dask scheduler address is malformed or cannot be reached."""
+
+
 def default_workers():
     """All local cores (as numba counts them)."""
     import numba
 
     return numba.config.NUMBA_NUM_THREADS
+
+
+def effective_workers(workers=None):
+    """Local threads a sweep uses: ``workers`` (default all), at most the cores."""
+    cores = default_workers()
+    return cores if workers is None else max(1, min(int(workers), cores))
+
+
+def connect(scheduler, timeout="10s"):
+    """A ``distributed.Client`` of the scheduler at ``scheduler`` (``tcp://HOST:PORT``).
+
+    Raises
+    ------
+    SchedulerError
+        If the address is malformed or nothing answers there within ``timeout``.
+    """
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover
+        raise SchedulerError("--scheduler needs dask.distributed: "
+                             "pip install 'railslip[distributed]'") from None
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (ValueError, TypeError, OSError, TimeoutError) as exc:
+        raise SchedulerError(f"--scheduler: cannot connect to {scheduler!r} (an address like "
+                             f"tcp://HOST:8786): {type(exc).__name__}: {exc}") from None
 
 
 def chunks_of(indices, size):
@@ -51,33 +85,24 @@ def _local(plan, chunks, workers):
         yield execute_chunk(plan, prepare_chunk(plan, chunk), parallel=True, threads=workers)
 
 
-def _dask(plan, chunks, scheduler):
+def _dask(plan, chunks, client):
+    from distributed import as_completed
+
+    spec_json = json.dumps(plan.raw, sort_keys=True)
+    futures = [client.submit(run_chunk_remote, spec_json, plan.source, c, pure=False,
+                             key=f"railslip-sweep-{plan.fingerprint}-{c[0]}-{time.time_ns()}")
+               for c in chunks]
     try:
-        from distributed import Client, as_completed
-    except ImportError:  # pragma: no cover
-        raise RuntimeError("--scheduler needs dask.distributed: "
-                           "pip install 'railslip[distributed]'") from None
-    client = scheduler if hasattr(scheduler, "submit") else Client(scheduler, timeout="10s")
-    own = client is not scheduler
-    try:
-        spec_json = json.dumps(plan.raw, sort_keys=True)
-        futures = [client.submit(run_chunk_remote, spec_json, plan.source, c, pure=False,
-                                 key=f"railslip-sweep-{plan.fingerprint}-{c[0]}-{time.time_ns()}")
-                   for c in chunks]
-        try:
-            for fut in as_completed(futures):
-                yield fut.result()
-                fut.release()
-        finally:
-            for fut in futures:
-                fut.cancel()
+        for fut in as_completed(futures):
+            yield fut.result()
+            fut.release()
     finally:
-        if own:
-            client.close()
+        for fut in futures:
+            fut.cancel()
 
 
 def run_sweep(plan, out, workers=None, scheduler=None, chunk_size=None, overwrite=False,
-              on_chunk=None, progress=None):
+              on_chunk=None, progress=None, warn=None):
     """Run every missing run of ``plan`` and store the results at ``out``.
 
     Parameters
@@ -87,7 +112,8 @@ def run_sweep(plan, out, workers=None, scheduler=None, chunk_size=None, overwrit
     out : str
         Parquet file of the results (``OUT.parts/`` holds chunks while running).
     workers : int, optional
-        Local threads (default: all cores). Ignored with ``scheduler``.
+        Local threads (default: all cores; more than the cores are reduced to
+        them, see :func:`effective_workers`). Ignored with ``scheduler``.
     scheduler : str or distributed.Client, optional
         Address ``tcp://HOST:PORT`` of a Dask scheduler, or a client.
     chunk_size : int, optional
@@ -98,27 +124,48 @@ def run_sweep(plan, out, workers=None, scheduler=None, chunk_size=None, overwrit
         Called with each stored chunk's DataFrame.
     progress : callable, optional
         ``progress(done_runs, total_runs)`` after each chunk.
+    warn : callable, optional
+        ``warn(message)`` for each unreadable part file moved aside (default:
+        :func:`warnings.warn`).
 
     Returns
     -------
     SweepOutcome
+
+    Raises
+    ------
+    StoreError
+        If another sweep is writing ``out``, or ``out`` holds another sweep's results.
+    SchedulerError
+        If ``scheduler`` is an address that cannot be reached.
     """
     t0 = time.perf_counter()
-    store = ChunkStore(out, plan.fingerprint, plan.total,
-                       meta={"spec": plan.raw, "source": plan.source}, overwrite=overwrite)
+    client = None
+    if scheduler is not None:
+        client = scheduler if hasattr(scheduler, "submit") else connect(scheduler)
+    try:
+        with ChunkStore(out, plan.fingerprint, plan.total,
+                        meta={"spec": plan.raw, "source": plan.source}, overwrite=overwrite,
+                        warn=warn) as store:
+            return _run(plan, store, workers, client, chunk_size, on_chunk, progress, t0)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _run(plan, store, workers, client, chunk_size, on_chunk, progress, t0):
     done = store.done()
     todo = [i for i in range(plan.total) if i not in done]
     size = chunk_size or plan.spec.chunk_size or DEFAULT_CHUNK
-    if scheduler is None:
-        workers = workers or default_workers()
+    if client is None:
+        workers = effective_workers(workers)
         if todo:  # a few chunks at least (progress, resume), each >= 4 runs per thread
             size = min(size, max(4 * workers, math.ceil(len(todo) / 4)))
     chunks = chunks_of(todo, size)
     outcome = SweepOutcome(None, 0, len(done), 0.0)
     if progress:
         progress(len(done), plan.total)
-    stream = _local(plan, chunks, workers) if scheduler is None else _dask(plan, chunks,
-                                                                          scheduler)
+    stream = _local(plan, chunks, workers) if client is None else _dask(plan, chunks, client)
     stored = len(done)
     for df in stream:
         store.write(df)

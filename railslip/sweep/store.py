@@ -9,22 +9,44 @@ the parts are merged (one row per run, sorted by run index, duplicates
 impossible by construction and dropped if ever present) into ``OUT``, again
 through a temporary file and a rename, and the parts folder is removed. The
 fingerprint is kept in the Parquet metadata, so a finished ``OUT`` is recognised
-too.
+too, and so is every part file: a part of another sweep is refused (discarded
+with ``overwrite``), never merged.
+
+One sweep at a time owns ``OUT``: while a :class:`ChunkStore` is open it holds
+an exclusive ``flock`` on ``.OUT.lock`` beside ``OUT``; a second sweep on the
+same ``OUT`` is refused. The operating system drops the lock when its process
+ends, however it ends, so the lock file a killed sweep leaves behind does not
+block the resume. A part file that cannot be read (a truncated or corrupt
+file) is moved aside as ``*.bad`` with a warning, and its runs are computed
+again.
 """
 import json
 import os
 import shutil
 import uuid
+import warnings
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover  (not POSIX: no lock)
+    fcntl = None
+
 META_KEY = b"railslip.sweep"
 
 
 class StoreError(ValueError):
-    """The output belongs to another sweep (or cannot be used)."""
+    """The output belongs to another sweep, is in use, or cannot be used."""
+
+
+def _fingerprint_of(metadata):
+    try:
+        return json.loads((metadata or {})[META_KEY])["fingerprint"]
+    except (KeyError, ValueError, TypeError):
+        return None
 
 
 def _atomic_write_table(table, path):
@@ -64,28 +86,99 @@ class ChunkStore:
         Extra JSON-ready provenance stored with the results (the spec).
     overwrite : bool
         Discard results of another sweep at ``out`` instead of refusing.
+    warn : callable, optional
+        Called with the message of each part file moved aside (default:
+        :func:`warnings.warn`).
+
+    Raises
+    ------
+    StoreError
+        If another sweep holds ``out``, or ``out`` holds results of another sweep.
+
+    Notes
+    -----
+    The store holds the lock from construction until :meth:`close` (it is a
+    context manager too).
     """
 
-    def __init__(self, out, fingerprint, total, meta=None, overwrite=False):
+    def __init__(self, out, fingerprint, total, meta=None, overwrite=False, warn=None):
         self.out = str(out)
         self.parts = self.out + ".parts"
         self.fingerprint = fingerprint
         self.total = int(total)
         self.meta = dict(meta or {})
-        self._check(overwrite)
+        self.overwrite = overwrite
+        self._warn = warn or (lambda msg: warnings.warn(msg, stacklevel=3))
+        folder, name = os.path.split(os.path.abspath(self.out))
+        self.lock_path = os.path.join(folder, f".{name}.lock")
+        self._lock_fd = None
+        self._lock()
+        try:
+            self._check(overwrite)
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------ ownership
+    def _lock(self):
+        if fcntl is None:  # pragma: no cover
+            return
+        folder = os.path.dirname(self.lock_path)
+        while True:
+            try:
+                os.makedirs(folder, exist_ok=True)
+                fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise StoreError(f"--out: cannot write in {folder}: {exc.strerror}") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+                os.close(fd)
+                raise StoreError(f"--out: {self.out} is in use by another sweep (process "
+                                 f"{holder}); wait for it to finish or choose another "
+                                 "--out") from None
+            # the previous holder may have removed the file between open and flock
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.lock_path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self._lock_fd = fd
+
+    def close(self):
+        """Release ``out`` (remove the lock file); the store cannot write afterwards."""
+        if self._lock_fd is None:
+            return
+        try:
+            os.remove(self.lock_path)
+        except OSError:
+            pass
+        os.close(self._lock_fd)
+        self._lock_fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     # ------------------------------------------------------------ state
     def _final_fingerprint(self):
         try:
-            md = pq.read_schema(self.out).metadata or {}
+            return _fingerprint_of(pq.read_schema(self.out).metadata)
         except (OSError, pa.ArrowInvalid):
-            return None
-        try:
-            return json.loads(md[META_KEY])["fingerprint"]
-        except (KeyError, ValueError):
             return None
 
     def _check(self, overwrite):
+        if os.path.exists(self.parts) and not os.path.isdir(self.parts):
+            raise StoreError(f"--out: {self.parts} exists and is not a folder (the sweep "
+                             "keeps its finished chunks there); remove it or choose "
+                             "another --out")
         if os.path.exists(self.out):
             if self._final_fingerprint() != self.fingerprint:
                 if not overwrite:
@@ -106,13 +199,42 @@ class ChunkStore:
                                      "sweep; choose another --out or pass --overwrite")
                 shutil.rmtree(self.parts)
 
+    def _read_part(self, path):
+        """Table of one part file; ``None`` if it is unreadable (then moved aside)."""
+        try:
+            table = pq.read_table(path)
+            if "run" not in table.column_names:
+                raise pa.ArrowInvalid("no 'run' column")
+        except (pa.ArrowInvalid, OSError) as exc:
+            bad = path + ".bad"
+            try:
+                os.replace(path, bad)
+            except OSError:
+                pass
+            self._warn(f"{path} cannot be read ({exc}); moved to {os.path.basename(bad)}, "
+                       "its runs are computed again")
+            return None
+        if _fingerprint_of(table.schema.metadata) != self.fingerprint:
+            if not self.overwrite:
+                raise StoreError(f"{path} holds results of a different sweep; remove it, "
+                                 "choose another --out or pass --overwrite")
+            os.remove(path)
+            return None
+        return table
+
     def done(self):
-        """Set of run indices already stored."""
+        """Set of run indices already stored (reads and checks every part file)."""
         if os.path.exists(self.out):
-            return set(pq.read_table(self.out, columns=["run"]).column("run").to_pylist())
+            try:
+                return set(pq.read_table(self.out, columns=["run"]).column("run").to_pylist())
+            except (pa.ArrowInvalid, OSError) as exc:
+                raise StoreError(f"--out: {self.out} cannot be read ({exc}); remove it or "
+                                 "pass --overwrite") from None
         out = set()
         for path in self._part_files():
-            out.update(pq.read_table(path, columns=["run"]).column("run").to_pylist())
+            table = self._read_part(path)
+            if table is not None:
+                out.update(table.column("run").to_pylist())
         return out
 
     def _part_files(self):
@@ -127,26 +249,34 @@ class ChunkStore:
 
     # ------------------------------------------------------------ writing
     def write(self, df):
-        """Store one finished chunk atomically."""
+        """Store one finished chunk atomically (its Parquet metadata holds the fingerprint)."""
         if not len(df):
             return
-        if not os.path.isdir(self.parts):
-            os.makedirs(self.parts, exist_ok=True)
-            _atomic_write_text(json.dumps({"fingerprint": self.fingerprint,
-                                           "total": self.total, **self.meta}, default=str),
-                               os.path.join(self.parts, "manifest.json"))
-        first = int(df["run"].min())
-        name = f"part-{first:09d}-{uuid.uuid4().hex[:8]}.parquet"
-        table = pa.Table.from_pandas(df.reset_index(drop=True), preserve_index=False)
-        _atomic_write_table(table, os.path.join(self.parts, name))
+        try:
+            if not os.path.isdir(self.parts):
+                os.makedirs(self.parts, exist_ok=True)
+                _atomic_write_text(json.dumps({"fingerprint": self.fingerprint,
+                                               "total": self.total, **self.meta},
+                                              default=str),
+                                   os.path.join(self.parts, "manifest.json"))
+            first = int(df["run"].min())
+            name = f"part-{first:09d}-{uuid.uuid4().hex[:8]}.parquet"
+            table = pa.Table.from_pandas(df.reset_index(drop=True), preserve_index=False)
+            md = dict(table.schema.metadata or {})
+            md[META_KEY] = json.dumps({"fingerprint": self.fingerprint}).encode()
+            _atomic_write_table(table.replace_schema_metadata(md),
+                                os.path.join(self.parts, name))
+        except OSError as exc:
+            raise StoreError(f"--out: cannot write {self.parts}: {exc.strerror or exc}") from None
 
     def finalize(self):
         """Merge the parts into ``out`` once every run is present; returns the table."""
         if os.path.exists(self.out):  # finished earlier (parts left only by a kill)
             shutil.rmtree(self.parts, ignore_errors=True)
             return self.read()
-        frames = [pd.read_parquet(p) for p in self._part_files()]
-        df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+        tables = [self._read_part(p) for p in self._part_files()]
+        frames = [t.to_pandas() for t in tables if t is not None]
+        df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({"run": []})
         df = df.drop_duplicates("run").sort_values("run").reset_index(drop=True)
         missing = self.total - len(df)
         if missing:
@@ -155,7 +285,10 @@ class ChunkStore:
         md = dict(table.schema.metadata or {})
         md[META_KEY] = json.dumps({"fingerprint": self.fingerprint, **self.meta},
                                   default=str).encode()
-        _atomic_write_table(table.replace_schema_metadata(md), self.out)
+        try:
+            _atomic_write_table(table.replace_schema_metadata(md), self.out)
+        except OSError as exc:
+            raise StoreError(f"--out: cannot write {self.out}: {exc.strerror or exc}") from None
         shutil.rmtree(self.parts, ignore_errors=True)
         return df
 
