@@ -14,8 +14,11 @@
 
 The last line is ``single_case_s=<s> batch_steps_per_s=<steps/s> ratio_vs_baseline=<x>``:
 the warm single case, the batch engine's simulated controller steps per second on
-the 1,000 Monte-Carlo runs, and the per-run speed of the batch engine over the
-fastest baseline on the same PI-bristle case.
+the 1,000 Monte-Carlo runs, and the fastest baseline's time per step (one
+thread) over the batch engine's wall time per simulated step (all threads; a
+throughput ratio, not a per-thread speed-up) on the same PI-bristle case. The
+line before it, ``single_engine_ratio_vs_baseline=<x>``, is the same ratio for
+one engine run on one thread.
 """
 import argparse
 import os
@@ -231,7 +234,11 @@ def main(argv=None):
           f"{1000 * ns / t_nb:.3g} steps/s (same final speeds: "
           f"{np.allclose(vn, vb, rtol=1e-9)})")
 
-    print(f"\nsingle_case_s={single_s:.4f} batch_steps_per_s={batch_sps:.4g} "
+    print(f"\n(ratio_vs_baseline: fastest baseline time per step, one thread / 2-thread batch "
+          f"wall time per simulated step; single_engine_ratio_vs_baseline: the same for one "
+          f"engine run on one thread)\nsingle_engine_ratio_vs_baseline="
+          f"{fastest / per_step_single:.0f}")
+    print(f"single_case_s={single_s:.4f} batch_steps_per_s={batch_sps:.4g} "
           f"ratio_vs_baseline={ratio:.0f}")
 
 
