@@ -9,6 +9,8 @@ import sys
 import time
 
 import click
+
+from .validation import check_number
 import numpy as np
 
 DT_HELP = "control sample and integration step [s]; the actuator dead time (0.15 s) must be a whole number of steps"
@@ -307,15 +309,15 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
     from .identification.fitting import MODEL_NAMES
 
     chosen = list(MODEL_NAMES) if "all" in models else list(dict.fromkeys(models))
-    for name, value in (("--wheel-inertia", wheel_inertia), ("--wheel-radius", wheel_radius),
-                        ("--tau", tau), ("--bin-width", bin_width), ("--max-slip", max_slip),
-                        ("--min-slip", min_slip)):
-        if not (np.isfinite(value) and value > 0):
-            raise UserError(f"{name}: must be > 0, got {value}")
-    if not (np.isfinite(viscous) and viscous >= 0):
-        raise UserError(f"--viscous: must be >= 0, got {viscous}")
-    if not max_slip < 1:
-        raise UserError(f"--max-slip: must be < 1, got {max_slip}")
+    try:
+        for name, value in (("--wheel-inertia", wheel_inertia), ("--wheel-radius", wheel_radius),
+                            ("--tau", tau), ("--bin-width", bin_width),
+                            ("--min-slip", min_slip)):
+            check_number(name, value, low=0, low_open=True)
+        check_number("--max-slip", max_slip, 0.0, 1.0, True, True)
+        check_number("--viscous", viscous, low=0)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     if bin_width * 8 > max_slip:
         raise UserError(f"--bin-width: at most max-slip / 8 = {max_slip / 8:g}, got {bin_width}")
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):

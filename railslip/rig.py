@@ -32,6 +32,7 @@ from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .scenario import Scenario
 from .units import GRAVITY, kmh_to_ms
+from .validation import check_number
 
 RIG_COLUMNS = ("time_s", "brake_torque_Nm", "normal_force_N", "wheel_speed_rad_s", "speed_m_s")
 """Columns of a rig record (measured signals only, SI)."""
@@ -83,9 +84,7 @@ class RigNoise:
 
     def __post_init__(self):
         for name in ("speed", "wheel_speed", "brake_torque", "normal_force"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"noise.{name} must be >= 0, got {value!r}")
+            check_number(f"noise.{name}", getattr(self, name), low=0)
 
     def scaled(self, factor):
         """All four levels times ``factor`` (0 gives noise-free records)."""
@@ -145,9 +144,7 @@ class RigSetup:
     rail_wheel_radius: float = RAIL_WHEEL_RADIUS
 
     def __post_init__(self):
-        v0 = self.initial_speed_kmh
-        if not (np.isfinite(v0) and 0 < v0 <= 400):
-            raise ValueError(f"initial_speed_kmh must be in (0, 400] km/h, got {v0!r}")
+        v0 = check_number("initial_speed_kmh", self.initial_speed_kmh, 0.0, 400.0, low_open=True)
         if isinstance(self.truth, str):
             if self.truth not in TRUTH_MODELS:
                 raise ValueError(f"truth must be one of {TRUTH_MODELS} or an AdhesionModel, "
@@ -160,15 +157,10 @@ class RigSetup:
             raise TypeError("truth must be 'beam', 'bristle' or an AdhesionModel")
         for name in ("ramp_rate", "wheel_inertia", "wheel_radius", "normal_force",
                      "flywheel_inertia", "rail_wheel_radius", "sample_rate"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be > 0, got {value!r}")
+            check_number(name, getattr(self, name), low=0, low_open=True)
         for name in ("brake_start", "recovery_time", "viscous_friction"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be >= 0, got {value!r}")
-        if not 0 < self.release_slip < 1:
-            raise ValueError(f"release_slip must be in (0, 1), got {self.release_slip!r}")
+            check_number(name, getattr(self, name), low=0)
+        check_number("release_slip", self.release_slip, 0.0, 1.0, True, True)
         self.decimation()
         if self.max_time() > 1e4:
             raise ValueError(f"brake_start and ramp_rate: the run would last {self.max_time():.0f} s "

@@ -18,6 +18,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..adhesion import AdhesionModel
+from ..validation import check_number
 from .base import Controller, register
 
 RAMP = 2
@@ -87,9 +88,7 @@ class RampBrake(Controller):
         self._check("rate", self.rate, strict=True)
         self._check("initial_torque", self.initial_torque)
         self._check("min_speed", self.min_speed, strict=True)
-        if not (np.isfinite(self.release_slip) and 0.0 < self.release_slip < 1.0):
-            raise ValueError(f"controller.release_slip must be in (0, 1), got "
-                             f"{self.release_slip!r}")
+        check_number("controller.release_slip", self.release_slip, 0.0, 1.0, True, True)
 
     def parameters(self, vehicle, normal_force):
         return np.array([self.start_time, self.rate, self.initial_torque, self.release_slip,
