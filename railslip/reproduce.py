@@ -93,9 +93,6 @@ def write_figures(results, out_dir):
               ("bristle model (wet)", plant, levels["wet"], dict(color="tab:red", ls=":")),
               ("beam model (dry)", beam, levels["dry"], dict(color="tab:blue")),
               ("beam model (wet)", beam, levels["wet"], dict(color="tab:blue", ls=":"))]
-    names = {"fig17_adhesion_curves.png": None, "fig18_speeds_pi.png": None,
-             "fig19_speeds_asmc.png": None, "fig20_brake_torque.png": None,
-             "fig21_slip_ratio.png": None}
     plot_adhesion_curves(curves, speed, os.path.join(out_dir, "fig17_adhesion_curves.png"))
     plot_cases(results, "speeds", os.path.join(out_dir, "fig18_speeds_pi.png"),
                cases=[("pi", "beam"), ("pi", "bristle")],
@@ -107,7 +104,8 @@ def write_figures(results, out_dir):
                title="Fig. 20: applied brake torque")
     plot_cases(results, "slip", os.path.join(out_dir, "fig21_slip_ratio.png"),
                title="Fig. 21: slip ratio (dotted: reference)")
-    return list(names)
+    return ["fig17_adhesion_curves.png", "fig18_speeds_pi.png", "fig19_speeds_asmc.png",
+            "fig20_brake_torque.png", "fig21_slip_ratio.png"]
 
 
 def relative_difference(value, published):

@@ -5,6 +5,8 @@
 Every number in docs/reproduction.md comes from this script (seed 0, dt = 1 ms
 unless a row says otherwise).
 """
+from dataclasses import replace
+
 import numpy as np
 
 import railslip.presets  # noqa: F401
@@ -15,12 +17,8 @@ from railslip.simulation import simulate
 
 
 def run_all(**options):
-    out = {}
-    for case in paper.CASES:
-        ctrl = options.pop("_ctrl", None)
-        sc = paper_section7(*case, **options)
-        out[case] = simulate(sc, record=False)
-    return out
+    return {case: simulate(paper_section7(*case, **options), record=False)
+            for case in paper.CASES}
 
 
 def fmt_case(case):
@@ -59,7 +57,7 @@ def main():
         ("no random adhesion force", dict(random_force_std=0.0)),
         ("random force std 500 N", dict(random_force_std=500.0)),
         ("N = M g after the mass step", dict(normal_force_follows_mass=True, normal_force=None)),
-        ("wheel inertia 110 kg m^2", dict(vehicle=None, _J=110.0)),
+        ("wheel inertia 110 kg m^2", dict(_J=110.0)),
         ("ASMC with anti-windup, limit on rho int(e) 0.5 m/s",
          dict(_asmc=dict(integral_limit=0.5))),
         ("ASMC D, rho scaled for 45 deg margin at the peak (0.266, 0.271 1/s)",
@@ -76,15 +74,11 @@ def main():
             o = dict(opts)
             asmc = o.pop("_asmc", None)
             J = o.pop("_J", None)
-            o.pop("vehicle", None)
+            sc = paper_section7(*case, **o)
             if asmc and case[0] == "asmc":
-                o["controller"] = paper_controller("asmc", case[1], **asmc)
-            sc = paper_section7(*case, **{k: v for k, v in o.items() if k != "controller"})
-            if "controller" in o:
-                sc = sc.replace(controller=o["controller"])
+                sc = sc.replace(controller=paper_controller("asmc", case[1], **asmc))
             if J is not None:
-                sc = sc.replace(vehicle=sc.vehicle.__class__(**{**sc.vehicle.to_dict(),
-                                                                "wheel_inertia": J}))
+                sc = sc.replace(vehicle=replace(sc.vehicle, wheel_inertia=J))
             m = simulate(sc, record=False).metrics
             cells.append(f"{m['braking_distance_m']:.0f} / {m['braking_time_s']:.1f} / "
                          f"{m['slip_mae']:.3f}" if m["stopped"] else "did not stop")
