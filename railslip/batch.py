@@ -1,6 +1,7 @@
 """Batch engine: many independent runs in one compiled call, on all cores.
 
-The batch engine runs exactly the single-run loop, :func:`railslip.engine.run_kernel`,
+The batch engine runs exactly the single-run loop, :func:`railslip.engine.run_kernel`
+(compiled with the batch loops ``batch_parallel`` / ``batch_serial`` of the same module),
 once per run, from inputs prepared by :func:`railslip.simulation.kernel_inputs`;
 so a run in a batch gives the single run's results bit for bit. The per-run
 inputs of different lengths (schedule rows, noise sequences, model and gain
@@ -17,8 +18,7 @@ docs/performance.md for the measured figures.
 import numba
 import numpy as np
 
-from ._numba import kernel, parallel_kernel
-from .engine import METRICS, N_CHANNELS, N_METRICS, run_kernel
+from .layouts import ACTUATOR, METRICS, PLANT, RECORD_WIDTH, RUN, SCHEDULE
 from .result import SimulationResult
 from .simulation import kernel_inputs
 
@@ -48,7 +48,8 @@ class PackedBatch:
         n = len(inputs)
         self.size = n
         cols = {name: [inp[i] for inp in inputs] for i, name in enumerate(_FIELDS)}
-        for name, width in (("run_p", 8), ("plant_p", 9), ("act_p", 4)):
+        for name, width in (("run_p", RUN.size), ("plant_p", PLANT.size),
+                            ("act_p", ACTUATOR.size)):
             stacked = np.vstack(cols[name]) if n else np.zeros((0, width))
             setattr(self, name, np.ascontiguousarray(stacked, dtype=float))
         self.adh_kind = np.array(cols["adh_kind"], dtype=np.int64)
@@ -58,7 +59,7 @@ class PackedBatch:
             arrays = cols[name]
             setattr(self, name + "_off", _offsets([a.shape[0] for a in arrays]))
             if name == "schedule":
-                flat = np.concatenate(arrays, axis=0) if n else np.zeros((0, 6))
+                flat = np.concatenate(arrays, axis=0) if n else np.zeros((0, SCHEDULE.size))
             else:
                 flat = (np.concatenate([np.asarray(a, float).ravel() for a in arrays])
                         if n else np.zeros(0))
@@ -77,44 +78,6 @@ class PackedBatch:
                 self.speed_noise_off, self.wheel_noise, self.wheel_noise_off, self.act_p,
                 self.ctrl_kind, self.ctrl_p, self.ctrl_p_off, self.ctrl_adh_kind,
                 self.ctrl_adh_p, self.ctrl_adh_p_off)
-
-
-@kernel
-def _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise, noise_off,
-         speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p, ctrl_off,
-         ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows):
-    rows[i] = run_kernel(run_p[i], plant_p[i], schedule[sched_off[i]:sched_off[i + 1]],
-                         adh_kind[i], adh_p[adh_off[i]:adh_off[i + 1]],
-                         noise[noise_off[i]:noise_off[i + 1]],
-                         speed_noise[sn_off[i]:sn_off[i + 1]],
-                         wheel_noise[wn_off[i]:wn_off[i + 1]], act_p[i], ctrl_kind[i],
-                         ctrl_p[ctrl_off[i]:ctrl_off[i + 1]], ctrl_adh_kind[i],
-                         ctrl_adh_p[cadh_off[i]:cadh_off[i + 1]],
-                         record[rec_off[i]:rec_off[i + 1]], metrics[i])
-
-
-@parallel_kernel
-def _batch_parallel(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
-                    noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind,
-                    ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
-                    metrics, rows):
-    """All runs of a batch, one run per ``prange`` iteration."""
-    for i in numba.prange(run_p.shape[0]):
-        _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
-             noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
-             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
-
-
-@kernel
-def _batch_serial(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
-                  noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind,
-                  ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
-                  metrics, rows):
-    """All runs of a batch in the calling thread (releases the GIL; for worker pools)."""
-    for i in range(run_p.shape[0]):
-        _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
-             noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
-             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
 
 
 def pack(scenarios, record=False):
@@ -148,10 +111,12 @@ def run_packed(packed, record=False, parallel=True, threads=None):
         runs end to end (``packed.record_off`` delimits them); ``rows`` the rows
         each run filled.
     """
+    from .dispatch import compiled
+
     n = packed.size
-    metrics = np.zeros((n, N_METRICS))
+    metrics = np.zeros((n, METRICS.size))
     rows = np.zeros(n, dtype=np.int64)
-    data = np.zeros((int(packed.record_off[-1]) if record else 0, N_CHANNELS))
+    data = np.zeros((int(packed.record_off[-1]) if record else 0, RECORD_WIDTH))
     rec_off = packed.record_off if record else np.zeros(n + 1, dtype=np.int64)
     if n == 0:
         return metrics, data, rows
@@ -163,12 +128,12 @@ def run_packed(packed, record=False, parallel=True, threads=None):
         chunk = numba.get_parallel_chunksize()
         numba.set_parallel_chunksize(1)  # dynamic: a free thread takes the next run
         try:
-            _batch_parallel(*args)
+            compiled().batch_parallel(*args)
         finally:
             numba.set_parallel_chunksize(chunk)
             numba.set_num_threads(previous)
     else:
-        _batch_serial(*args)
+        compiled().batch_serial(*args)
     return metrics, data, rows
 
 

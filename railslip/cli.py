@@ -50,8 +50,22 @@ def _check_dt(dt):
                         f"(e.g. 0.001, 0.0005, 0.00025), got {dt}")
 
 
+def _load_plugins(ctx, param, value):
+    from .plugins import PluginError, load_plugins
+
+    try:
+        load_plugins(value)
+    except PluginError as exc:
+        raise UserError(str(exc)) from None
+    return value
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="railslip")
+@click.option("--plugin", "plugins", multiple=True, metavar="FILE", expose_value=False,
+              callback=_load_plugins, is_eager=True,
+              help="a Python file (or module) defining your own adhesion models or "
+                   "controllers (docs/extending.md); repeatable; also RAILSLIP_PLUGINS")
 def main():
     """railslip: wheel-slip brake control of railway vehicles.
 
@@ -254,8 +268,8 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--model", "models", multiple=True, default=("beam", "bristle"),
               show_default=True,
-              type=click.Choice(["beam", "bristle", "lugre", "dahl", "all"]),
-              help="model(s) to fit; repeat the option for several, 'all' for the four")
+              help="model(s) to fit: beam, bristle, lugre, dahl or a plugin's model; repeat "
+                   "the option for several, 'all' for every identifiable model")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="folder for params.json, fit_errors.csv, TOML snippets and figures")
 @click.option("--column", "columns", multiple=True, metavar="QUANTITY=NAME",
@@ -306,9 +320,13 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
     """
     from .identification import ColumnMapping, RecordError, identify as run_identify, \
         write_outputs
-    from .identification.fitting import MODEL_NAMES
+    from .identification.fitting import identifiable_models
 
-    chosen = list(MODEL_NAMES) if "all" in models else list(dict.fromkeys(models))
+    allowed = identifiable_models()
+    for m in models:
+        if m != "all" and m not in allowed:
+            raise UserError(f"--model: unknown model {m!r}; allowed: {', '.join(allowed)}, all")
+    chosen = list(allowed) if "all" in models else list(dict.fromkeys(models))
     try:
         for name, value in (("--wheel-inertia", wheel_inertia), ("--wheel-radius", wheel_radius),
                             ("--tau", tau), ("--bin-width", bin_width),

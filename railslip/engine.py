@@ -4,59 +4,117 @@ A fixed-step sampled loop. At each sample ``t_k = k dt``:
 
 1. the scenario's schedule gives mass, normal force, rail level and reference slip;
 2. the sensors give the controller ``v``, ``w`` and the filtered acceleration;
-3. the controller returns a torque command; the actuator delays, lags and clips it;
+3. the engine steps the controller's design model on the measured slip; the
+   controller returns a torque command; the actuator delays, lags and clips it;
 4. the adhesion model and the quarter model advance over ``[t_k, t_k + dt]``
    (:func:`railslip.plant.plant_step`), with the random adhesion force held at its
    own fixed rate, independent of ``dt``;
-5. metrics accumulate; the state is recorded every ``record_every`` samples.
+5. metrics accumulate; the state is recorded every ``record_every`` samples: the
+   channels of :data:`railslip.layouts.CHANNELS`, then the adhesion model's and
+   the controller's state slots (stored under the components' own names).
 
 The run stops when the vehicle speed falls to the stop speed (the crossing is
-interpolated within the step) or at ``max_time``. :func:`run_kernel` is compiled
-with numba; :mod:`railslip.simulation` prepares its inputs from a
-:class:`railslip.scenario.Scenario`, and the batch engine calls the same kernel.
+interpolated within the step) or at ``max_time``.
+
+How this module is compiled
+---------------------------
+The functions here are plain Python. They call three dispatchers over the
+registered components, ``adhesion_step``, ``adhesion_steady`` and
+``controller_step``, which :mod:`railslip.dispatch` generates from the
+registries: it writes this module's source followed by the generated
+dispatchers into one file named after the registries' digest, compiles the
+functions listed in :data:`KERNELS` and :data:`PARALLEL_KERNELS` there with
+numba (cached), and returns them (:func:`railslip.dispatch.compiled`). A
+component registered later, even from a user's own file, gets a new file and
+its own cached machine code. All imports here are absolute for that reason.
 """
+import numba
 import numpy as np
 
-from ._numba import kernel
-from .actuator import actuator_step
-from .adhesion.kernels import adhesion_step
-from .controllers.base import STATE_SIZE
-from .controllers.kernels import controller_step
-from .measurement import acceleration_filter
-from .observer import observer_step
-from .plant import disturbance_torque, plant_step, viscous_coefficient
-from .slip import slip_ratio
+from railslip._numba import kernel, parallel_kernel  # noqa: F401 (used by the generated module)
+from railslip.actuator import actuator_step
+from railslip.layouts import ACTUATOR, CHANNELS, CONTROLLER_STATE_SLOTS, METRICS, PLANT, \
+    RUN, SCHEDULE, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from railslip.measurement import acceleration_filter
+from railslip.observer import observer_step
+from railslip.plant import disturbance_torque, plant_step, viscous_coefficient
+from railslip.slip import slip_ratio
+
+# The generated dispatchers (see the module docstring); None until compiled.
+adhesion_step = adhesion_steady = controller_step = None
+
+KERNELS = ("_segment", "run_kernel", "_one", "batch_serial", "steady_array")
+"""Functions compiled as single-threaded kernels."""
+PARALLEL_KERNELS = ("batch_parallel",)
+"""Functions compiled with numba's parallel ``prange``."""
 
 # ---------------------------------------------------------------- layouts
-# plant parameters
-P_RADIUS, P_INERTIA, P_B0, P_BGROWTH, P_RESIST, P_TD_RATIO, P_TD_DECAY, P_TD_FREQ, \
-    P_SPEED0 = range(9)
-# schedule columns
-S_TIME, S_MASS, S_NORMAL, S_LEVEL, S_SLIPREF, S_CTRL_LEVEL = range(6)
-# run parameters
-R_DT, R_TMAX, R_VSTOP, R_RECORD_EVERY, R_LOCK, R_NOISE_DT, R_TAU_F, R_TAU_OBS = range(8)
-# actuator parameters
-A_DELAY, A_LAG, A_MEAN, A_TMAX = range(4)
+# slot indices, generated from railslip.layouts (names written once there)
+P_RADIUS = PLANT.index("wheel_radius")
+P_INERTIA = PLANT.index("wheel_inertia")
+P_B0 = PLANT.index("viscous_friction")
+P_BGROWTH = PLANT.index("viscous_growth")
+P_RESIST = PLANT.index("running_resistance")
+P_TD_RATIO = PLANT.index("disturbance_ratio")
+P_TD_DECAY = PLANT.index("disturbance_decay")
+P_TD_FREQ = PLANT.index("disturbance_frequency")
+P_SPEED0 = PLANT.index("initial_speed")
+S_TIME = SCHEDULE.index("time")
+S_MASS = SCHEDULE.index("mass")
+S_NORMAL = SCHEDULE.index("normal_force")
+S_LEVEL = SCHEDULE.index("rail_level")
+S_SLIPREF = SCHEDULE.index("slip_ref")
+S_CTRL_LEVEL = SCHEDULE.index("controller_rail_level")
+R_DT = RUN.index("dt")
+R_TMAX = RUN.index("max_time")
+R_VSTOP = RUN.index("stop_speed")
+R_RECORD_EVERY = RUN.index("record_every")
+R_LOCK = RUN.index("lock_threshold")
+R_NOISE_DT = RUN.index("random_force_interval")
+R_TAU_F = RUN.index("acceleration_time_constant")
+R_TAU_OBS = RUN.index("observer_time_constant")
+R_DESIGN_NORMAL = RUN.index("design_normal_force")
+A_DELAY = ACTUATOR.index("delay_steps")
+A_LAG = ACTUATOR.index("lag_factor")
+A_MEAN = ACTUATOR.index("lag_mean")
+A_TMAX = ACTUATOR.index("max_torque")
+M_STOPPED = METRICS.index("stopped")
+M_TIME = METRICS.index("braking_time_s")
+M_DISTANCE = METRICS.index("braking_distance_m")
+M_ENERGY = METRICS.index("braking_energy_N2m2s")
+M_WORK = METRICS.index("brake_work_J")
+M_SLIP_MAE = METRICS.index("slip_mae")
+M_PEAK_SLIP = METRICS.index("peak_slip_ratio")
+M_LOCKS = METRICS.index("wheel_lock_events")
+M_END = METRICS.index("end_time_s")
+M_STEPS = METRICS.index("steps")
+M_STATUS = METRICS.index("status")
+C_TIME = CHANNELS.index("time_s")
+C_SPEED = CHANNELS.index("speed_m_s")
+C_WHEEL = CHANNELS.index("wheel_speed_rad_s")
+C_SLIP = CHANNELS.index("slip_ratio")
+C_SLIPREF = CHANNELS.index("slip_ratio_ref")
+C_TORQUE = CHANNELS.index("brake_torque_Nm")
+C_COMMAND = CHANNELS.index("brake_command_Nm")
+C_FORCE = CHANNELS.index("adhesion_force_N")
+C_MU = CHANNELS.index("adhesion_coefficient")
+C_RANDOM = CHANNELS.index("random_force_N")
+C_RESIST = CHANNELS.index("running_resistance_N")
+C_DISTURB = CHANNELS.index("disturbance_torque_Nm")
+C_MASS = CHANNELS.index("mass_kg")
+C_NORMAL = CHANNELS.index("normal_force_N")
+C_LEVEL = CHANNELS.index("rail_level")
+C_DISTANCE = CHANNELS.index("distance_m")
+C_SLIDING = CHANNELS.index("sliding_variable")
+C_TA_HAT = CHANNELS.index("adhesion_torque_estimate_Nm")
+C_ACCEL = CHANNELS.index("acceleration_estimate_m_s2")
+C_VISCOUS = CHANNELS.index("viscous_Nms")
+C_MU_OBS = CHANNELS.index("adhesion_coefficient_estimate")
+C_ADH_STATE = CHANNELS.size                 # the adhesion model's state slot
+C_CTRL_STATE = CHANNELS.size + 1            # the controller's state slots
+N_METRICS = METRICS.size
 
-METRICS = ("stopped", "braking_time_s", "braking_distance_m", "braking_energy_N2m2s",
-           "brake_work_J", "slip_mae", "peak_slip_ratio", "wheel_lock_events", "end_time_s",
-           "steps", "status")
-"""Names of the metric vector :func:`run_kernel` returns, in order."""
-N_METRICS = len(METRICS)
-STATUS_OK, STATUS_NONFINITE, STATUS_TIMEOUT = 0, 1, 2
 
-CHANNELS = ("time_s", "speed_m_s", "wheel_speed_rad_s", "slip_ratio", "slip_ratio_ref",
-            "brake_torque_Nm", "brake_command_Nm", "adhesion_force_N",
-            "adhesion_coefficient", "random_force_N", "running_resistance_N",
-            "disturbance_torque_Nm", "mass_kg", "normal_force_N", "rail_level",
-            "distance_m", "sliding_variable", "adhesion_torque_estimate_Nm",
-            "theta_mass", "theta_viscous", "acceleration_estimate_m_s2", "viscous_Nms",
-            "adhesion_coefficient_estimate")
-"""Names of the recorded channels, in order (SI units as the suffix says)."""
-N_CHANNELS = len(CHANNELS)
-
-
-@kernel
 def _segment(schedule, t, current):
     """Index of the schedule row in force at time ``t`` (rows sorted by start time)."""
     i = current
@@ -65,13 +123,13 @@ def _segment(schedule, t, current):
     return i
 
 
-@kernel
 def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wheel_noise,
                act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics):
     """Simulate one braking run; fill ``metrics`` and ``record``; return rows recorded.
 
-    ``record`` is a preallocated ``(rows, N_CHANNELS)`` array (rows may be 0 for
-    metrics only). ``speed_noise`` / ``wheel_noise`` are per-sample sensor noise
+    The packed arrays follow :mod:`railslip.layouts`. ``record`` is a preallocated
+    ``(rows, RECORD_WIDTH)`` array (rows may be 0 for metrics only).
+    ``ctrl_adh_kind`` is the design model's kind (-1: none). ``speed_noise`` / ``wheel_noise`` are per-sample sensor noise
     (empty for ideal sensors); ``noise`` is the random adhesion force [N] held for
     ``run_p[R_NOISE_DT]`` seconds per value.
     """
@@ -110,7 +168,9 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     filt_state[0] = v
     obs_state = np.zeros(1)
     obs_state[0] = -inertia / tau_obs * w
-    ctrl_state = np.zeros(STATE_SIZE)
+    ctrl_state = np.zeros(CONTROLLER_STATE_SLOTS)
+    design_normal = run_p[R_DESIGN_NORMAL]
+    design_z = 0.0
     prev_accel = 0.0
     seg = 0
     rows = 0
@@ -135,10 +195,17 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         else:
             accel = prev_accel
 
-        # 3. controller and actuator
-        command, s_var, ta_hat = controller_step(ctrl_kind, ctrl_p, ctrl_state, ctrl_adh_kind,
-                                                 ctrl_adh_p, dt, v_m, w_m, accel, lam_ref,
-                                                 ctrl_level, radius, t_cap)
+        # 3. the design model on the measured slip, the controller and the actuator
+        if ctrl_adh_kind >= 0:
+            wl_m = radius * w_m
+            design_z, design_mu, _, _ = adhesion_step(ctrl_adh_kind, ctrl_adh_p, design_z,
+                                                      v_m - wl_m, wl_m, v_m, design_normal,
+                                                      ctrl_level, dt)
+        else:
+            design_mu = np.nan
+        command, s_var, ta_hat = controller_step(ctrl_kind, ctrl_p, ctrl_state, design_mu, dt,
+                                                 v_m, w_m, accel, lam_ref, ctrl_level, radius,
+                                                 t_cap)
         torque = actuator_step(act_buffer, k, act_state, command, t_cap, lag_f, lag_m)
         ta_obs = observer_step(obs_state, w_m, torque, inertia, plant_p[P_B0], tau_obs, dt)
         t_dist = disturbance_torque(plant_p[P_TD_RATIO], plant_p[P_TD_DECAY],
@@ -150,6 +217,7 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         f_res = plant_p[P_RESIST] * v * v
         wheel_linear = radius * w
         sigma = v - wheel_linear
+        z_t = z
         z_new, mu_star, dmu, dz = adhesion_step(adh_kind, adh_p, z, sigma, wheel_linear, v,
                                                 normal, level, dt)
         v_new, w_new, dsig, f_adh = plant_step(v, w, mass, inertia, radius, viscous, normal,
@@ -159,29 +227,30 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
 
         if rows < max_rows and k % rec_every == 0:
             r_ = record[rows]
-            r_[0] = t
-            r_[1] = v
-            r_[2] = w
-            r_[3] = lam
-            r_[4] = lam_ref
-            r_[5] = torque
-            r_[6] = command
-            r_[7] = f_adh + f_rand
-            r_[8] = f_adh / normal if normal > 0.0 else 0.0
-            r_[9] = f_rand
-            r_[10] = f_res
-            r_[11] = t_dist
-            r_[12] = mass
-            r_[13] = normal
-            r_[14] = level
-            r_[15] = distance
-            r_[16] = s_var
-            r_[17] = ta_hat
-            r_[18] = ctrl_state[2]
-            r_[19] = ctrl_state[3]
-            r_[20] = accel
-            r_[21] = viscous
-            r_[22] = ta_obs / (normal * radius) if normal > 0.0 else 0.0
+            r_[C_TIME] = t
+            r_[C_SPEED] = v
+            r_[C_WHEEL] = w
+            r_[C_SLIP] = lam
+            r_[C_SLIPREF] = lam_ref
+            r_[C_TORQUE] = torque
+            r_[C_COMMAND] = command
+            r_[C_FORCE] = f_adh + f_rand
+            r_[C_MU] = f_adh / normal if normal > 0.0 else 0.0
+            r_[C_RANDOM] = f_rand
+            r_[C_RESIST] = f_res
+            r_[C_DISTURB] = t_dist
+            r_[C_MASS] = mass
+            r_[C_NORMAL] = normal
+            r_[C_LEVEL] = level
+            r_[C_DISTANCE] = distance
+            r_[C_SLIDING] = s_var
+            r_[C_TA_HAT] = ta_hat
+            r_[C_ACCEL] = accel
+            r_[C_VISCOUS] = viscous
+            r_[C_MU_OBS] = ta_obs / (normal * radius) if normal > 0.0 else 0.0
+            r_[C_ADH_STATE] = z_t
+            for q in range(CONTROLLER_STATE_SLOTS):
+                r_[C_CTRL_STATE + q] = ctrl_state[q]
             rows += 1
 
         # 5. metrics over the step (the last one only up to the stop crossing)
@@ -212,15 +281,64 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
             break
     if not stopped and status == STATUS_OK:
         status = STATUS_TIMEOUT
-    metrics[0] = 1.0 if stopped else 0.0
-    metrics[1] = t_end if stopped else np.nan
-    metrics[2] = distance if stopped else np.nan
-    metrics[3] = energy
-    metrics[4] = work
-    metrics[5] = slip_err / t_end if t_end > 0.0 else np.nan
-    metrics[6] = peak_slip
-    metrics[7] = locks
-    metrics[8] = t_end
-    metrics[9] = k + 1
-    metrics[10] = status
+    metrics[M_STOPPED] = 1.0 if stopped else 0.0
+    metrics[M_TIME] = t_end if stopped else np.nan
+    metrics[M_DISTANCE] = distance if stopped else np.nan
+    metrics[M_ENERGY] = energy
+    metrics[M_WORK] = work
+    metrics[M_SLIP_MAE] = slip_err / t_end if t_end > 0.0 else np.nan
+    metrics[M_PEAK_SLIP] = peak_slip
+    metrics[M_LOCKS] = locks
+    metrics[M_END] = t_end
+    metrics[M_STEPS] = k + 1
+    metrics[M_STATUS] = status
     return rows
+
+
+def steady_array(kind, p, slip_ratio, speed, normal_force, rail_level):
+    """Steady curve of an adhesion model over arrays of slip ratio and vehicle speed."""
+    out = np.empty(slip_ratio.size)
+    for i in range(slip_ratio.size):
+        v = speed[i]
+        out[i] = adhesion_steady(kind, p, slip_ratio[i] * v, (1.0 - slip_ratio[i]) * v, v,
+                                 normal_force, rail_level)
+    return out
+
+
+# ---------------------------------------------------------------- batches
+# The batch engine (railslip.batch) packs many runs' inputs end to end with
+# offsets; each iteration slices one run's inputs out and runs run_kernel.
+
+def _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise, noise_off,
+         speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p, ctrl_off,
+         ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows):
+    rows[i] = run_kernel(run_p[i], plant_p[i], schedule[sched_off[i]:sched_off[i + 1]],
+                         adh_kind[i], adh_p[adh_off[i]:adh_off[i + 1]],
+                         noise[noise_off[i]:noise_off[i + 1]],
+                         speed_noise[sn_off[i]:sn_off[i + 1]],
+                         wheel_noise[wn_off[i]:wn_off[i + 1]], act_p[i], ctrl_kind[i],
+                         ctrl_p[ctrl_off[i]:ctrl_off[i + 1]], ctrl_adh_kind[i],
+                         ctrl_adh_p[cadh_off[i]:cadh_off[i + 1]],
+                         record[rec_off[i]:rec_off[i + 1]], metrics[i])
+
+
+def batch_parallel(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
+                   noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind,
+                   ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
+                   metrics, rows):
+    """All runs of a batch, one run per ``prange`` iteration."""
+    for i in numba.prange(run_p.shape[0]):
+        _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
+             noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
+             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
+
+
+def batch_serial(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
+                 noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind,
+                 ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
+                 metrics, rows):
+    """All runs of a batch in the calling thread (releases the GIL; for worker pools)."""
+    for i in range(run_p.shape[0]):
+        _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
+             noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
+             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)

@@ -6,7 +6,6 @@ from one published result, PI-beam's braking distance and time), or
 *reconstructed* (a lost value chosen on physical grounds). The reasoning for
 each is in docs/reconstruction.md (tags R1, R2, ... refer to its sections).
 """
-from .adhesion import BeamModel, BristleModel
 from .units import kmh_to_ms
 
 # ----------------------------------------------------------- Table 5 (paper)
@@ -34,6 +33,8 @@ BRISTLE_RENEWAL = 100.0         # reconstructed, R4: relaxation length 10 mm [1/
 
 def rig_beam(v0_kmh=100.0):
     """Beam model of the rig rail at initial braking speed ``v0_kmh`` (R3)."""
+    from .adhesion import BeamModel
+
     return BeamModel(mu_max=MU_MAX[float(v0_kmh)], traveling_stiffness=TRAVELING_STIFFNESS,
                      decay=BEAM_DECAY_H_PER_KM * 3.6)
 
@@ -56,11 +57,15 @@ BRISTLE_FITS = {
 
 def rig_bristle(v0_kmh=100.0):
     """Bristle model of the rig rail at initial braking speed ``v0_kmh`` (derived, R4)."""
+    from .adhesion import BristleModel
+
     return BristleModel(**BRISTLE_FITS[float(v0_kmh)])
 
 
 def rig_bristle_100():
     """Bristle model of the rig rail at 100 km/h, fitted to :func:`rig_beam` (R4)."""
+    from .adhesion import BristleModel
+
     return BristleModel(**BRISTLE_100)
 
 

@@ -1,7 +1,7 @@
 """Simulation results as objects with labelled series (like python-control's TimeResponseData)."""
 from dataclasses import dataclass, field
 
-from .engine import CHANNELS, METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from .layouts import ADHESION_STATE_SLOTS, CHANNELS, METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 
 TIMESERIES_COLUMNS = ("time_s", "speed_kmh", "wheel_speed_kmh", "slip_ratio", "slip_ratio_ref",
                       "brake_torque_Nm", "brake_command_Nm", "adhesion_force_N",
@@ -15,6 +15,28 @@ _MESSAGES = {STATUS_OK: "stopped at the stop speed",
              STATUS_TIMEOUT: "max_time reached before the stop speed"}
 
 
+def component_channels(scenario):
+    """``{channel name: record column}`` of the components' own state channels.
+
+    The adhesion model's state follows the common channels, then the
+    controller's state slots; each is stored under the name its component
+    declares (``state_names``), unnamed slots are not kept.
+    """
+    out = {}
+    for q, name in enumerate(type(scenario.adhesion).state_names):
+        out[name] = CHANNELS.size + q
+    for q, name in enumerate(type(scenario.controller).state_names):
+        if name in out or name in CHANNELS:
+            name = f"controller_{name}"
+        out[name] = CHANNELS.size + ADHESION_STATE_SLOTS + q
+    return out
+
+
+def component_series(scenario, data):
+    """The components' state channels of a record array, by their own names."""
+    return {name: data[:, col].copy() for name, col in component_channels(scenario).items()}
+
+
 @dataclass
 class SimulationResult:
     """Outcome of one run.
@@ -26,10 +48,12 @@ class SimulationResult:
     metrics : dict
         Braking distance [m], time [s], energy integral(T_b^2 dt) [N^2 m^2 s], brake work
         integral(T_b w dt) [J], mean |slip - reference| [-], peak slip ratio, wheel-lock
-        events, and the run's bookkeeping (see :data:`railslip.engine.METRICS`).
+        events, and the run's bookkeeping (see :data:`railslip.layouts.METRICS`).
     series : dict
-        Channel name -> array (SI, see :data:`railslip.engine.CHANNELS`); empty
-        when run with ``record=False``.
+        Channel name -> array (SI, see :data:`railslip.layouts.CHANNELS`), then the
+        components' own state channels under the names they declare (e.g. the
+        ASMC's ``theta_mass``, the bristle model's ``bristle_deflection_m``);
+        empty when run with ``record=False``.
     success : bool
         Whether the run reached the stop speed with finite states.
     message : str
@@ -51,6 +75,7 @@ class SimulationResult:
         mdict["steps"] = int(mdict["steps"])
         mdict["status"] = status
         series = {name: data[:, i].copy() for i, name in enumerate(CHANNELS)}
+        series.update(component_series(scenario, data))
         return cls(scenario, mdict, series, status == STATUS_OK, _MESSAGES[status])
 
     def __getitem__(self, name):

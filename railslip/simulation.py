@@ -1,9 +1,17 @@
 """Run a :class:`~railslip.scenario.Scenario`: prepare the kernel's inputs, wrap its outputs."""
 import numpy as np
 
-from .engine import CHANNELS, METRICS, N_CHANNELS, N_METRICS, STATUS_NONFINITE, \
-    STATUS_TIMEOUT, run_kernel
+from .components import ADHESION_MODELS, CONTROLLERS, ComponentError
+from .layouts import ACTUATOR, CHANNELS, METRICS, PLANT, RECORD_WIDTH, RUN, STATUS_NONFINITE, \
+    STATUS_TIMEOUT
 from .result import SimulationResult
+
+
+def _check_registered(component, registry, where):
+    cls = registry.by_kind.get(type(component).kind)
+    if cls is not type(component):
+        raise ComponentError(f"{where}: {type(component).__qualname__} is not a registered "
+                             f"{registry.what} (decorate it with @register)")
 
 
 def kernel_inputs(scenario, record=True):
@@ -11,18 +19,33 @@ def kernel_inputs(scenario, record=True):
 
     Returns a tuple in the kernel's argument order, without the ``record`` and
     ``metrics`` output arrays; used by :func:`simulate` and the batch engine.
+    The packed arrays follow :mod:`railslip.layouts`.
     """
     sc = scenario
     veh = sc.vehicle
+    ctrl = sc.controller
+    _check_registered(sc.adhesion, ADHESION_MODELS, "adhesion")
+    _check_registered(ctrl, CONTROLLERS, "controller")
+    design = ctrl.design_model if ctrl.uses_design_mu else None
+    if design is not None:
+        _check_registered(design, ADHESION_MODELS, "controller.design_model")
     normal0 = sc.initial_normal_force
     dt = float(sc.dt)
     rec_every = max(1, int(round(sc.record_interval / dt))) if sc.record_interval > 0 else 1
-    run_p = np.array([dt, sc.max_time, sc.stop_speed, rec_every, sc.lock_threshold,
-                      sc.random_force_interval, sc.sensors.acceleration_time_constant,
-                      sc.observer.time_constant])
-    plant_p = np.array([veh.wheel_radius, veh.wheel_inertia, veh.viscous_friction,
-                        veh.viscous_growth, veh.running_resistance, sc.disturbance.ratio,
-                        sc.disturbance.decay, sc.disturbance.frequency, sc.initial_speed])
+    run_p = RUN.pack({"dt": dt, "max_time": sc.max_time, "stop_speed": sc.stop_speed,
+                      "record_every": rec_every, "lock_threshold": sc.lock_threshold,
+                      "random_force_interval": sc.random_force_interval,
+                      "acceleration_time_constant": sc.sensors.acceleration_time_constant,
+                      "observer_time_constant": sc.observer.time_constant,
+                      "design_normal_force": ctrl.design_normal_force(normal0)})
+    plant_p = PLANT.pack({"wheel_radius": veh.wheel_radius, "wheel_inertia": veh.wheel_inertia,
+                          "viscous_friction": veh.viscous_friction,
+                          "viscous_growth": veh.viscous_growth,
+                          "running_resistance": veh.running_resistance,
+                          "disturbance_ratio": sc.disturbance.ratio,
+                          "disturbance_decay": sc.disturbance.decay,
+                          "disturbance_frequency": sc.disturbance.frequency,
+                          "initial_speed": sc.initial_speed})
     schedule = sc.schedule()
     seeds = np.random.SeedSequence(int(sc.seed)).spawn(3)
     n_noise = int(np.ceil(sc.max_time / sc.random_force_interval)) + 1
@@ -37,13 +60,14 @@ def kernel_inputs(scenario, record=True):
                                                           n_steps)
                    if sc.sensors.wheel_speed_noise > 0 else np.zeros(0))
     lag_f, lag_m = sc.actuator.lag_factors(dt)
-    act_p = np.array([sc.actuator.delay_steps(dt), lag_f, lag_m, sc.actuator.max_torque])
-    ctrl = sc.controller
+    act_p = ACTUATOR.pack({"delay_steps": sc.actuator.delay_steps(dt), "lag_factor": lag_f,
+                           "lag_mean": lag_m, "max_torque": sc.actuator.max_torque})
     ctrl_p = ctrl.parameters(veh, normal0)
     rows = (n_steps // rec_every + 1) if record else 0
     return (run_p, plant_p, schedule, sc.adhesion.kind, sc.adhesion.parameters(), noise,
-            speed_noise, wheel_noise, act_p, ctrl.kind, ctrl_p, ctrl.design_model.kind,
-            ctrl.design_model.parameters()), rows
+            speed_noise, wheel_noise, act_p, ctrl.kind, ctrl_p,
+            design.kind if design is not None else -1,
+            design.parameters() if design is not None else np.zeros(0)), rows
 
 
 def simulate(scenario, record=True):
@@ -60,10 +84,12 @@ def simulate(scenario, record=True):
     -------
     SimulationResult
     """
+    from .dispatch import compiled
+
     inputs, rows = kernel_inputs(scenario, record)
-    data = np.zeros((rows, N_CHANNELS))
-    metrics = np.zeros(N_METRICS)
-    n = run_kernel(*inputs, data, metrics)
+    data = np.zeros((rows, RECORD_WIDTH))
+    metrics = np.zeros(METRICS.size)
+    n = compiled().run_kernel(*inputs, data, metrics)
     return SimulationResult.from_kernel(scenario, data[:n], metrics)
 
 

@@ -6,50 +6,119 @@ speed ``v`` [m/s], a normal force ``N`` [N] and a rail level ``c`` [-] (1 on the
 reference rail; the rail condition scales the friction limit, never the elastic
 creep stiffness).
 
-Adding a model (checklist)
---------------------------
-1. Write its compiled kernel(s) in a module of this package: the friction level
-   ``g(|sigma|)`` for a member of the LuGre family (see :mod:`.dynamic`), or a
-   ``mu_and_slope`` function for a static model (see :mod:`.beam`).
-2. Give it a kind code and dispatch on it in :mod:`.kernels`.
-3. Write a frozen dataclass subclassing :class:`AdhesionModel` with
-   ``kind``, ``dynamic`` and :meth:`parameters`, decorated with ``@register("name")``.
-4. Add it to the parametrised tests in ``tests/test_adhesion.py`` (steady state
-   against the closed form; time-stepping converges to it).
+Adding a model (one file, see docs/extending.md)
+------------------------------------------------
+Write its compiled ``step`` and ``steady`` kernels (signatures
+:data:`railslip.components.ADHESION_STEP_ARGS` and ``ADHESION_STEADY_ARGS``) and
+a frozen dataclass subclassing :class:`AdhesionModel` that declares
+``parameter_names`` (the packed layout, by name), ``state_names`` (its internal
+state, recorded under that name), ``step``, ``steady`` and, for identification,
+``fit``; decorate it with ``@register("name")``. The parametrised tests cover it
+with no edit.
 """
-from abc import ABC, abstractmethod
-from dataclasses import asdict, dataclass
+from abc import ABC
+from dataclasses import asdict, dataclass, field
+from typing import Mapping
 
 import numpy as np
 
+from ..components import ADHESION_MODELS, ComponentError
 from ..validation import check_number
 
-ADHESION_MODELS = {}
-"""Registry: model name -> class."""
 
+def register(name, kind=None):
+    """Class decorator registering an adhesion model under ``name`` and ``kind``.
 
-def register(name):
-    """Class decorator that registers an adhesion model under ``name``."""
+    ``kind`` is the model's integer code in the compiled dispatch (default: the
+    next free one). A taken name or kind, or a declaration that breaks the
+    contract, raises :class:`~railslip.components.ComponentError`.
+    """
 
     def deco(cls):
-        cls.name = name
-        ADHESION_MODELS[name] = cls
-        return cls
+        if not (isinstance(cls, type) and issubclass(cls, AdhesionModel)):
+            raise ComponentError(f"adhesion model {name!r}: {cls!r} is not an AdhesionModel "
+                                 f"subclass")
+        code = kind if kind is not None else (
+            ADHESION_MODELS.by_name[name].kind if name in ADHESION_MODELS
+            else max(ADHESION_MODELS.by_kind, default=-1) + 1)
+        return ADHESION_MODELS.add(cls, name, code)
 
     return deco
 
 
 @dataclass(frozen=True)
+class FitSpec:
+    """What ``railslip identify`` fits of a model.
+
+    Parameters
+    ----------
+    free : tuple of str
+        Fitted parameters (field names).
+    lower, upper : tuple of float
+        Their bounds (SI).
+    fixed : mapping
+        Parameters held at a value during the fit.
+    """
+
+    free: tuple
+    lower: tuple
+    upper: tuple
+    fixed: Mapping = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not (len(self.free) == len(self.lower) == len(self.upper)):
+            raise ComponentError(f"fit spec: free, lower and upper differ in length "
+                                 f"({self.free}, {self.lower}, {self.upper})")
+
+
+@dataclass(frozen=True)
 class AdhesionModel(ABC):
-    """Base class of all adhesion models (parameters only; physics in kernels)."""
+    """Base class of all adhesion models (parameters only; physics in kernels).
+
+    A subclass declares (see :mod:`railslip.components`):
+
+    ``parameter_names``
+        the packed parameter layout, by name; :meth:`parameter_values` gives the
+        values (by default the fields of the same names);
+    ``state_names``
+        its internal state (at most one slot), recorded under that name;
+    ``step``, ``steady``
+        its compiled kernels;
+    ``fit``
+        a :class:`FitSpec` for ``railslip identify`` (``None``: not identifiable),
+        with :meth:`fit_starts` giving the optimiser's initial guesses.
+    """
 
     kind = -1
     dynamic = False
     name = "abstract"
+    parameter_names = ()
+    state_names = ()
+    fit = None
+    mu_max_parameter = None
+    step = None
+    steady = None
 
-    @abstractmethod
+    def parameter_values(self):
+        """Values of the packed layout's slots, by name (default: the fields of the same
+        names; a subclass adds the slots that are not fields)."""
+        return {n: getattr(self, n) for n in self.parameter_names if hasattr(self, n)}
+
     def parameters(self):
         """Parameters packed as a float array for the compiled kernels."""
+        return type(self).parameter_layout.pack(self.parameter_values())
+
+    @classmethod
+    def fit_starts(cls, mu_peak, slope, normal_force, fixed):
+        """Initial guesses of :attr:`fit`'s free parameters (a list of lists).
+
+        ``mu_peak`` is the measured curve's peak coefficient, ``slope`` its initial
+        slope d mu / d lambda, ``fixed`` the held parameters. The default starts
+        from the middle of the bounds (geometric where both bounds are > 0).
+        """
+        lo, hi = np.asarray(cls.fit.lower, float), np.asarray(cls.fit.upper, float)
+        mid = np.where((lo > 0) & (hi > 0), np.sqrt(np.abs(lo * hi)), 0.5 * (lo + hi))
+        return [mid.tolist()]
 
     # ------------------------------------------------------------------ checks
     @staticmethod
@@ -84,10 +153,10 @@ class AdhesionModel(ABC):
         numpy.ndarray
             mu at constant slip velocity ``lambda v`` and wheel speed ``(1 - lambda) v``.
         """
-        from .kernels import steady_array
+        from ..dispatch import compiled
 
         lam, v = np.broadcast_arrays(np.asarray(slip_ratio, float), np.asarray(speed, float))
-        out = steady_array(self.kind, self.parameters(), lam.ravel().copy(), v.ravel().copy(),
+        out = compiled().steady_array(self.kind, self.parameters(), lam.ravel().copy(), v.ravel().copy(),
                            float(normal_force), float(rail_level))
         return out.reshape(lam.shape)
 
@@ -117,9 +186,4 @@ def get_adhesion_model(model, **params):
         if params:
             raise TypeError("parameters are given with a model name, not with an instance")
         return model
-    try:
-        cls = ADHESION_MODELS[model]
-    except KeyError:
-        raise ValueError(f"unknown adhesion model {model!r}; choose one of "
-                         f"{sorted(ADHESION_MODELS)}") from None
-    return cls(**params)
+    return ADHESION_MODELS.get(model)(**params)

@@ -18,7 +18,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..slip import MIN_SPEED
-from .base import AdhesionModel, register
+from .base import AdhesionModel, FitSpec, register
 
 BEAM = 0
 
@@ -54,7 +54,7 @@ def beam_mu_and_slope(p, slip_ratio, speed, normal_force, rail_level):
 
 
 @kernel
-def beam_step(p, slip_velocity, speed, normal_force, rail_level):
+def beam_mu(p, slip_velocity, speed, normal_force, rail_level):
     """Adhesion coefficient and d mu / d slip_velocity [s/m] for the stateless beam."""
     lam_speed = speed if speed > MIN_SPEED else MIN_SPEED
     mu, dmu_dlam = beam_mu_and_slope(p, slip_velocity / lam_speed, speed, normal_force,
@@ -62,7 +62,21 @@ def beam_step(p, slip_velocity, speed, normal_force, rail_level):
     return mu, dmu_dlam / lam_speed
 
 
-@register("beam")
+@kernel
+def beam_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
+    """Contract step: the beam is static, so ``z`` is returned unchanged."""
+    mu, dmu = beam_mu(p, slip_velocity, speed, normal_force, rail_level)
+    return z, mu, dmu, 0.0
+
+
+@kernel
+def beam_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Steady state of the static beam: eq. (10) itself."""
+    mu, _ = beam_mu(p, slip_velocity, speed, normal_force, rail_level)
+    return mu
+
+
+@register("beam", kind=BEAM)
 @dataclass(frozen=True)
 class BeamModel(AdhesionModel):
     """Static beam (brush) model, eqs. (5)-(10).
@@ -82,16 +96,25 @@ class BeamModel(AdhesionModel):
     traveling_stiffness: float = 1.0805e5
     decay: float = 0.018
 
-    kind = BEAM
     dynamic = False
+    parameter_names = ("mu_max", "traveling_stiffness", "decay")
+    state_names = ()
+    step = beam_step
+    steady = beam_steady
+    fit = FitSpec(("mu_max", "traveling_stiffness", "decay"), (0.01, 1e3, 0.0),
+                  (2.0, 1e8, 1.0))
+    mu_max_parameter = "mu_max"  # identification reports this parameter as mu_max
 
     def __post_init__(self):
         self._check_positive("mu_max", self.mu_max)
         self._check_positive("traveling_stiffness", self.traveling_stiffness)
         self._check_nonnegative("decay", self.decay)
 
-    def parameters(self):
-        return np.array([self.mu_max, self.traveling_stiffness, self.decay], dtype=float)
+    @classmethod
+    def fit_starts(cls, mu_peak, slope, normal_force, fixed):
+        """Peak and initial slope of the measured curve: mu_max and K_x = slope N."""
+        return [[mu_peak * f, slope * normal_force, d] for f in (1.05, 1.3)
+                for d in (0.005, 0.03)]
 
     def full_sliding_slip(self, normal_force, rail_level=1.0):
         """Slip ratio lambda_s = 3 mu_max N / K_x at which the whole footprint slides [-]."""

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._numba import kernel
-from .base import AdhesionModel, register
-from .dynamic import FIRST_LEVEL_PARAMETER
+from .. import paper
+from .base import AdhesionModel, FitSpec, register
+from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
 
 BRISTLE = 1
 
@@ -29,7 +30,21 @@ def bristle_level(p, abs_slip_velocity, rail_level):
     return rail_level / (p[FIRST_LEVEL_PARAMETER] + p[FIRST_LEVEL_PARAMETER + 1] * abs_slip_velocity)
 
 
-@register("bristle")
+@kernel
+def bristle_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
+    """Exact z-update of eq. (22) over ``dt`` (see :func:`.dynamic.family_step`)."""
+    level = bristle_level(p, abs(slip_velocity), rail_level)
+    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt)
+
+
+@kernel
+def bristle_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Closed-form steady state of eq. (22)."""
+    level = bristle_level(p, abs(slip_velocity), rail_level)
+    return family_steady(p, level, slip_velocity, wheel_linear_speed)
+
+
+@register("bristle", kind=BRISTLE)
 @dataclass(frozen=True)
 class BristleModel(AdhesionModel):
     """Dynamic bristle model of the paper, eqs. (19)-(24), normalised by N.
@@ -53,8 +68,13 @@ class BristleModel(AdhesionModel):
     gamma: float = 0.204677
     renewal: float = 100.0
 
-    kind = BRISTLE
     dynamic = True
+    parameter_names = FAMILY_PARAMETERS + ("beta", "gamma")
+    state_names = ("bristle_deflection_m",)
+    step = bristle_step
+    steady = bristle_steady
+    fit = FitSpec(("stiffness", "beta", "gamma"), (1.0, 0.1, 0.0), (1e6, 100.0, 50.0),
+                  {"renewal": paper.BRISTLE_RENEWAL})
 
     def __post_init__(self):
         self._check_positive("stiffness", self.stiffness)
@@ -62,9 +82,14 @@ class BristleModel(AdhesionModel):
         self._check_nonnegative("gamma", self.gamma)
         self._check_nonnegative("renewal", self.renewal)
 
-    def parameters(self):
-        return np.array([self.stiffness, self.renewal, 0.0, 0.0, self.beta, self.gamma],
-                        dtype=float)
+    def parameter_values(self):
+        return {**super().parameter_values(), "damping": 0.0, "viscous": 0.0}
+
+    @classmethod
+    def fit_starts(cls, mu_peak, slope, normal_force, fixed):
+        """sigma0 = slope kappa (initial slope of the steady curve), 1/beta near the peak."""
+        kappa = fixed.get("renewal", paper.BRISTLE_RENEWAL)
+        return [[slope * kappa, b / mu_peak, g] for b in (0.6, 0.9) for g in (0.05, 0.3)]
 
     def closed_form_steady_state(self, slip_velocity, wheel_linear_speed, rail_level=1.0):
         """Closed-form steady state of the bristle model [-] (see module docstring)."""

@@ -10,8 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._numba import kernel
-from .base import AdhesionModel, register
-from .dynamic import FIRST_LEVEL_PARAMETER
+from .. import paper
+from .base import AdhesionModel, FitSpec, register
+from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
 
 DAHL = 2
 
@@ -22,7 +23,21 @@ def dahl_level(p, abs_slip_velocity, rail_level):
     return rail_level * p[FIRST_LEVEL_PARAMETER]
 
 
-@register("dahl")
+@kernel
+def dahl_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
+    """Exact z-update of eq. (11) over ``dt``."""
+    level = dahl_level(p, abs(slip_velocity), rail_level)
+    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt)
+
+
+@kernel
+def dahl_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Closed-form steady state of eq. (11)."""
+    level = dahl_level(p, abs(slip_velocity), rail_level)
+    return family_steady(p, level, slip_velocity, wheel_linear_speed)
+
+
+@register("dahl", kind=DAHL)
 @dataclass(frozen=True)
 class DahlModel(AdhesionModel):
     """Dahl friction model, eqs. (11)-(12).
@@ -42,13 +57,24 @@ class DahlModel(AdhesionModel):
     coulomb: float = 0.2
     renewal: float = 0.0
 
-    kind = DAHL
     dynamic = True
+    parameter_names = FAMILY_PARAMETERS + ("coulomb",)
+    state_names = ("bristle_deflection_m",)
+    step = dahl_step
+    steady = dahl_steady
+    fit = FitSpec(("stiffness", "coulomb"), (1.0, 0.01), (1e6, 2.0),
+                  {"renewal": paper.BRISTLE_RENEWAL})
 
     def __post_init__(self):
         self._check_positive("stiffness", self.stiffness)
         self._check_positive("coulomb", self.coulomb)
         self._check_nonnegative("renewal", self.renewal)
 
-    def parameters(self):
-        return np.array([self.stiffness, self.renewal, 0.0, 0.0, self.coulomb], dtype=float)
+    def parameter_values(self):
+        return {**super().parameter_values(), "damping": 0.0, "viscous": 0.0}
+
+    @classmethod
+    def fit_starts(cls, mu_peak, slope, normal_force, fixed):
+        """sigma0 = slope kappa, mu_c near the measured peak."""
+        kappa = fixed.get("renewal", paper.BRISTLE_RENEWAL)
+        return [[slope * kappa, mu_peak], [slope * kappa, 1.2 * mu_peak]]

@@ -23,9 +23,11 @@ import numpy as np
 
 from .._numba import kernel
 
-# Layout of the parameter array shared by the family.
-STIFFNESS, RENEWAL, DAMPING, VISCOUS = 0, 1, 2, 3
-FIRST_LEVEL_PARAMETER = 4
+# Layout of the parameter array shared by the family (each model appends its
+# friction-level parameters to it).
+FAMILY_PARAMETERS = ("stiffness", "renewal", "damping", "viscous")
+STIFFNESS, RENEWAL, DAMPING, VISCOUS = range(len(FAMILY_PARAMETERS))
+FIRST_LEVEL_PARAMETER = len(FAMILY_PARAMETERS)
 
 
 @kernel

@@ -1,60 +1,20 @@
-"""Compiled dispatch over the registered adhesion models by kind code.
+"""The compiled dispatch over adhesion models, for code that calls it directly.
 
-The simulation engine calls :func:`adhesion_step`; it is the one place where a
-new model's kernel is wired in (see the checklist in :mod:`.base`).
+The dispatchers are generated from the registry by :mod:`railslip.dispatch`;
+``from railslip.adhesion.kernels import adhesion_step`` gives the one compiled
+for the models registered at that moment (``adhesion_step``,
+``adhesion_steady``, ``steady_array``).
 """
-import numpy as np
 
-from .._numba import kernel
-from .beam import BEAM, beam_step
-from .bristle import BRISTLE, bristle_level
-from .dahl import DAHL, dahl_level
-from .dynamic import family_step, family_steady
-from .lugre import lugre_level
+_NAMES = ("adhesion_step", "adhesion_steady", "steady_array")
 
 
-@kernel
-def adhesion_level(kind, p, abs_slip_velocity, rail_level):
-    """Friction level g(|sigma|) of a LuGre-family model."""
-    if kind == BRISTLE:
-        return bristle_level(p, abs_slip_velocity, rail_level)
-    if kind == DAHL:
-        return dahl_level(p, abs_slip_velocity, rail_level)
-    return lugre_level(p, abs_slip_velocity, rail_level)
+def __getattr__(name):
+    if name in _NAMES:
+        from ..dispatch import compiled
+
+        return getattr(compiled(), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-@kernel
-def adhesion_step(kind, p, z, slip_velocity, wheel_linear_speed, speed, normal_force,
-                  rail_level, dt):
-    """Advance a model over ``dt`` with frozen inputs.
-
-    Returns ``(z_new, mu, dmu_dsigma, dz_dsigma)``; static models return ``z``
-    unchanged and ``dz_dsigma = 0``.
-    """
-    if kind == BEAM:
-        mu, dmu = beam_step(p, slip_velocity, speed, normal_force, rail_level)
-        return z, mu, dmu, 0.0
-    level = adhesion_level(kind, p, abs(slip_velocity), rail_level)
-    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt)
-
-
-@kernel
-def adhesion_steady(kind, p, slip_velocity, wheel_linear_speed, speed, normal_force,
-                    rail_level):
-    """Steady-state mu at constant slip velocity and wheel speed."""
-    if kind == BEAM:
-        mu, _ = beam_step(p, slip_velocity, speed, normal_force, rail_level)
-        return mu
-    level = adhesion_level(kind, p, abs(slip_velocity), rail_level)
-    return family_steady(p, level, slip_velocity, wheel_linear_speed)
-
-
-@kernel
-def steady_array(kind, p, slip_ratio, speed, normal_force, rail_level):
-    """Steady curve over arrays of slip ratio and vehicle speed."""
-    out = np.empty(slip_ratio.size)
-    for i in range(slip_ratio.size):
-        v = speed[i]
-        out[i] = adhesion_steady(kind, p, slip_ratio[i] * v, (1.0 - slip_ratio[i]) * v, v,
-                                 normal_force, rail_level)
-    return out
+__all__ = list(_NAMES)

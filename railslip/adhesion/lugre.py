@@ -11,8 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._numba import kernel
-from .base import AdhesionModel, register
-from .dynamic import FIRST_LEVEL_PARAMETER
+from .. import paper
+from .base import AdhesionModel, FitSpec, register
+from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
 
 LUGRE = 3
 
@@ -27,7 +28,21 @@ def lugre_level(p, abs_slip_velocity, rail_level):
     return rail_level * (mu_c + (mu_s - mu_c) * np.exp(-(abs_slip_velocity / v_s) ** delta))
 
 
-@register("lugre")
+@kernel
+def lugre_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
+    """Exact z-update of eqs. (13)/(16) over ``dt``."""
+    level = lugre_level(p, abs(slip_velocity), rail_level)
+    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt)
+
+
+@kernel
+def lugre_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Closed-form steady state of eqs. (13)/(16)."""
+    level = lugre_level(p, abs(slip_velocity), rail_level)
+    return family_steady(p, level, slip_velocity, wheel_linear_speed)
+
+
+@register("lugre", kind=LUGRE)
 @dataclass(frozen=True)
 class LuGreModel(AdhesionModel):
     """LuGre friction model in the normalised tyre form, eqs. (16)-(18).
@@ -60,8 +75,16 @@ class LuGreModel(AdhesionModel):
     stribeck_exponent: float = 0.5
     renewal: float = 100.0
 
-    kind = LUGRE
     dynamic = True
+    parameter_names = FAMILY_PARAMETERS + ("coulomb", "static", "stribeck_velocity",
+                                           "stribeck_exponent")
+    state_names = ("bristle_deflection_m",)
+    step = lugre_step
+    steady = lugre_steady
+    fit = FitSpec(("stiffness", "coulomb", "static", "stribeck_velocity"),
+                  (1.0, 0.005, 0.01, 0.01), (1e6, 2.0, 2.0, 100.0),
+                  {"renewal": paper.BRISTLE_RENEWAL, "stribeck_exponent": 0.5,
+                   "damping": 0.0, "viscous": 0.0})
 
     def __post_init__(self):
         self._check_positive("stiffness", self.stiffness)
@@ -73,10 +96,11 @@ class LuGreModel(AdhesionModel):
         self._check_positive("stribeck_exponent", self.stribeck_exponent)
         self._check_nonnegative("renewal", self.renewal)
 
-    def parameters(self):
-        return np.array([self.stiffness, self.renewal, self.damping, self.viscous,
-                         self.coulomb, self.static, self.stribeck_velocity,
-                         self.stribeck_exponent], dtype=float)
+    @classmethod
+    def fit_starts(cls, mu_peak, slope, normal_force, fixed):
+        """sigma0 = slope kappa; Coulomb and static levels around the measured peak."""
+        kappa = fixed.get("renewal", paper.BRISTLE_RENEWAL)
+        return [[slope * kappa, 0.6 * mu_peak, 1.2 * mu_peak, vs] for vs in (1.0, 5.0)]
 
     def closed_form_steady_state(self, slip_velocity, wheel_linear_speed, rail_level=1.0):
         """Closed-form steady state [-]: sigma0 sigma g / (sigma0 |sigma| + kappa |r w| g) + sigma2 sigma."""

@@ -18,7 +18,8 @@ pure sign). The adaptation (49), ``dtheta_hat/dt = Gamma s phi`` with a gain per
 component, makes ``V = s^2/2 + theta_tilde^T Gamma^-1 theta_tilde / 2`` (46) decrease,
 ``dV/dt = -D s^2 - K s sat(s/phi_b) <= 0`` (48), on the nominal plant.
 ``T_a_hat`` comes from the controller's own adhesion model driven by the measured
-slip velocity (eqs. 20, 22 for the bristle design).
+slip velocity (eqs. 20, 22 for the bristle design): the engine steps that design
+model and passes its coefficient in as ``design_mu``.
 """
 from dataclasses import dataclass
 from typing import Optional
@@ -26,19 +27,18 @@ from typing import Optional
 import numpy as np
 
 from .._numba import kernel
-from ..adhesion.kernels import adhesion_step
 from ..validation import check_number
 from .base import Controller, register
 
 ASMC = 1
 
-# layout of the state array
-INTEGRAL, MODEL_STATE, THETA_MASS, THETA_VISCOUS = 0, 1, 2, 3
+# layout of the state array (the names are ASMController.state_names)
+INTEGRAL, THETA_MASS, THETA_VISCOUS = 0, 1, 2
 
 
 @kernel
-def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, slip_ref,
-              rail_level, max_torque):
+def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref, rail_level,
+              radius, max_torque):
     """One ASMC sample. Returns ``(command, s, adhesion_torque_estimate)``.
 
     While the command is saturated in the direction the error pushes it, the
@@ -48,7 +48,8 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
     """
     reach_d, reach_k, rho, layer = p[0], p[1], p[2], p[3]
     gain_mass, gain_viscous = p[4], p[5]
-    mass_n, viscous_n, normal_n, radius, inertia = p[6], p[7], p[8], p[9], p[10]
+    mass_n, viscous_n, normal_n, inertia = p[6], p[7], p[8], p[10]
+    radius = p[9]  # the design's wheel radius (the plant's, packed by parameter_values)
     wheel_linear = radius * wheel_speed
     sigma = speed - wheel_linear
     error = slip_ref * speed - sigma
@@ -58,9 +59,7 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
         bound = limit / rho
         integral = min(max(integral, -bound), bound)
     s = error + rho * integral  # (33)
-    z_new, mu, _, _ = adhesion_step(adh_kind, adh_p, state[MODEL_STATE], sigma, wheel_linear,
-                                    speed, normal_n, rail_level, dt)
-    torque_a = radius * normal_n * mu  # T_a = r F_a, F_a from the design model (20)
+    torque_a = radius * normal_n * design_mu  # T_a = r F_a, F_a from the design model (20)
     phi_mass = torque_a / radius
     phi_viscous = -wheel_linear / inertia
     if layer > 0.0:
@@ -77,7 +76,6 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
                + state[THETA_MASS] * phi_mass + state[THETA_VISCOUS] * phi_viscous
                + rho * error + reach_d * s + reach_k * switching)  # (45)
     command = inertia / radius * bracket
-    state[MODEL_STATE] = z_new
     if (command >= max_torque and error > 0.0) or (command <= 0.0 and error < 0.0):
         return command, s, torque_a  # saturated: hold integral and estimates
     state[INTEGRAL] = integral
@@ -88,7 +86,7 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
     return command, s, torque_a
 
 
-@register("asmc")
+@register("asmc", kind=ASMC)
 @dataclass(frozen=True)
 class ASMController(Controller):
     """Adaptive sliding-mode controller, eqs. (33)-(49).
@@ -130,7 +128,14 @@ class ASMController(Controller):
     viscous_range: float = 10.0
     integral_limit: float = 0.0
 
-    kind = ASMC
+    parameter_names = ("reaching_d", "reaching_k", "rho", "boundary_layer", "adaptation_mass",
+                       "adaptation_viscous", "nominal_mass", "nominal_viscous",
+                       "nominal_normal_force", "wheel_radius", "wheel_inertia",
+                       "theta_mass_min", "theta_mass_max", "theta_viscous_min",
+                       "theta_viscous_max", "integral_limit")
+    state_names = ("sliding_integral_m", "theta_mass", "theta_viscous")
+    step = asmc_step
+    uses_design_mu = True
 
     def __post_init__(self):
         super().__post_init__()
@@ -151,14 +156,23 @@ class ASMController(Controller):
         check_number("controller.mass_range[0]", low, 0.0, 1.0, low_open=True)
         check_number("controller.mass_range[1]", high, low=1.0)
 
-    def parameters(self, vehicle, normal_force):
+    def parameter_values(self, vehicle, normal_force):
         mass_n = vehicle.mass if self.nominal_mass is None else self.nominal_mass
         visc_n = vehicle.viscous_friction if self.nominal_viscous is None else self.nominal_viscous
-        normal_n = normal_force if self.nominal_normal_force is None else self.nominal_normal_force
-        return np.array([self.reaching_d, self.reaching_k, self.rho, self.boundary_layer,
-                         self.adaptation_mass, self.adaptation_viscous, mass_n, visc_n,
-                         normal_n, vehicle.wheel_radius, vehicle.wheel_inertia,
-                         1.0 / (self.mass_range[1] * mass_n) - 1.0 / mass_n,
-                         1.0 / (self.mass_range[0] * mass_n) - 1.0 / mass_n,
-                         -visc_n, self.viscous_range * max(visc_n, 1e-12),
-                         self.integral_limit], dtype=float)
+        normal_n = self.design_normal_force(normal_force)
+        return {"reaching_d": self.reaching_d, "reaching_k": self.reaching_k, "rho": self.rho,
+                "boundary_layer": self.boundary_layer,
+                "adaptation_mass": self.adaptation_mass,
+                "adaptation_viscous": self.adaptation_viscous,
+                "nominal_mass": mass_n, "nominal_viscous": visc_n,
+                "nominal_normal_force": normal_n, "wheel_radius": vehicle.wheel_radius,
+                "wheel_inertia": vehicle.wheel_inertia,
+                "theta_mass_min": 1.0 / (self.mass_range[1] * mass_n) - 1.0 / mass_n,
+                "theta_mass_max": 1.0 / (self.mass_range[0] * mass_n) - 1.0 / mass_n,
+                "theta_viscous_min": -visc_n,
+                "theta_viscous_max": self.viscous_range * max(visc_n, 1e-12),
+                "integral_limit": self.integral_limit}
+
+    def design_normal_force(self, normal_force):
+        """N_n: the nominal normal force (default the scenario's initial one) [N]."""
+        return normal_force if self.nominal_normal_force is None else self.nominal_normal_force

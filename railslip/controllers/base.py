@@ -2,39 +2,52 @@
 
 A controller closes the loop on the slip velocity ``sigma = v - r w``: from the
 measured vehicle speed, wheel speed and filtered acceleration it returns a brake
-torque command each sample. Every controller carries a *design model*, the
+torque command each sample. A slip controller carries a *design model*, the
 adhesion model it was designed with: it sets the reference slip ratio for each
 rail condition (the peak of its steady curve at the design speed) and, for
-model-based controllers, the adhesion torque they compensate.
+model-based controllers, the adhesion torque they compensate: the engine steps
+the design model on the measured slip and hands its coefficient to the
+controller's step (``design_mu``) when the controller declares
+``uses_design_mu = True``. A controller that needs no design model at all (the
+rig's open-loop ramp) declares ``uses_design_model = False``.
 
-Adding a controller (checklist)
--------------------------------
-1. Write its compiled step in a module of this package with the signature of
-   :func:`.kernels.controller_step` (parameters array, state array, inputs).
-2. Give it a kind code and dispatch on it in :mod:`.kernels`.
-3. Write a frozen dataclass subclassing :class:`Controller` that packs its
-   gains with :meth:`parameters`, decorated with ``@register("name")``.
-4. Add it to the parametrised closed-loop tests in ``tests/test_controllers.py``.
+Adding a controller (one file, see docs/extending.md)
+------------------------------------------------------
+Write its compiled ``step`` (signature
+:data:`railslip.components.CONTROLLER_STEP_ARGS`) and a frozen dataclass
+subclassing :class:`Controller` that declares ``parameter_names`` (the packed
+gains, by name), ``state_names`` (its state slots, recorded under those names),
+``step``, and :meth:`parameter_values`; decorate it with ``@register("name")``.
+The parametrised tests cover it with no edit.
 """
-from abc import ABC, abstractmethod
+from abc import ABC
 from dataclasses import dataclass, field
 from typing import Mapping, Optional
 
 from ..adhesion import AdhesionModel, get_adhesion_model
+from ..components import CONTROLLERS, ComponentError
+from ..layouts import CONTROLLER_STATE_SLOTS
 from ..validation import check_number
 
-CONTROLLERS = {}
-STATE_SIZE = 8
+STATE_SIZE = CONTROLLER_STATE_SLOTS
 """Length of the state array every controller kernel receives."""
 
 
-def register(name):
-    """Class decorator that registers a controller under ``name``."""
+def register(name, kind=None):
+    """Class decorator registering a controller under ``name`` and ``kind``.
+
+    ``kind`` is the controller's integer code in the compiled dispatch (default:
+    the next free one). A taken name or kind, or a declaration that breaks the
+    contract, raises :class:`~railslip.components.ComponentError`.
+    """
 
     def deco(cls):
-        cls.name = name
-        CONTROLLERS[name] = cls
-        return cls
+        if not (isinstance(cls, type) and issubclass(cls, Controller)):
+            raise ComponentError(f"controller {name!r}: {cls!r} is not a Controller subclass")
+        code = kind if kind is not None else (
+            CONTROLLERS.by_name[name].kind if name in CONTROLLERS
+            else max(CONTROLLERS.by_kind, default=-1) + 1)
+        return CONTROLLERS.add(cls, name, code)
 
     return deco
 
@@ -46,7 +59,8 @@ class Controller(ABC):
     Parameters
     ----------
     design_model : AdhesionModel or str
-        Adhesion model the controller is designed with.
+        Adhesion model the controller is designed with (optional for controllers
+        that declare ``uses_design_model = False``).
     reference_slip : mapping, optional
         Reference slip ratio per rail-condition name, e.g. ``{"dry": 0.1}``;
         conditions not given take the peak of the design model's steady curve at
@@ -58,18 +72,35 @@ class Controller(ABC):
 
     kind = -1
     name = "abstract"
+    parameter_names = ()
+    state_names = ()
+    step = None
+    uses_design_model = True
+    """Whether the controller needs a design model (for its reference slips)."""
+    uses_design_mu = False
+    """Whether its step reads ``design_mu`` (the engine then steps the design model)."""
 
     def __post_init__(self):
         if self.design_model is None:
-            raise ValueError("controller.design_model is required (e.g. 'bristle')")
-        if not isinstance(self.design_model, AdhesionModel):
+            if self.uses_design_model:
+                raise ValueError("controller.design_model is required (e.g. 'bristle')")
+        elif not isinstance(self.design_model, AdhesionModel):
             object.__setattr__(self, "design_model", get_adhesion_model(self.design_model))
         for cond, lam in (self.reference_slip or {}).items():
             check_number(f"controller.reference_slip.{cond}", lam, 0.0, 1.0, True, True)
 
-    @abstractmethod
+    def parameter_values(self, vehicle, normal_force):
+        """Values of the packed layout's slots, by name (default: the fields of the
+        same names); ``vehicle`` and ``normal_force`` [N] give nominal values."""
+        return {n: getattr(self, n) for n in self.parameter_names}
+
     def parameters(self, vehicle, normal_force):
         """Gains packed as a float array for the compiled step."""
+        return type(self).parameter_layout.pack(self.parameter_values(vehicle, normal_force))
+
+    def design_normal_force(self, normal_force):
+        """Normal force [N] at which the engine evaluates the design model."""
+        return normal_force
 
     def reference_slips(self, rail_levels, design_speed, normal_force):
         """Reference slip ratio for each rail condition.
@@ -88,6 +119,8 @@ class Controller(ABC):
         for cond, level in rail_levels.items():
             if cond in given:
                 out[cond] = float(given[cond])
+            elif self.design_model is None:
+                out[cond] = 0.0  # no design model and no reference: none is tracked
             else:
                 out[cond] = self.design_model.peak(design_speed, level, normal_force)[0]
         return out
@@ -101,9 +134,4 @@ def get_controller(controller, **params):
     """Return a controller from a registered name (with parameters) or an instance."""
     if isinstance(controller, Controller):
         return controller
-    try:
-        cls = CONTROLLERS[controller]
-    except KeyError:
-        raise ValueError(f"unknown controller {controller!r}; choose one of "
-                         f"{sorted(CONTROLLERS)}") from None
-    return cls(**params)
+    return CONTROLLERS.get(controller)(**params)

@@ -6,8 +6,6 @@ the direction the error pushes it (conditional-integration anti-windup).
 """
 from dataclasses import dataclass
 
-import numpy as np
-
 from .._numba import kernel
 from .base import Controller, register
 
@@ -15,17 +13,23 @@ PI = 0
 
 
 @kernel
-def pi_step(p, state, error, dt, max_torque):
-    """One PI sample; ``state[0]`` is the integral of the error [m]."""
+def pi_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref, rail_level,
+            radius, max_torque):
+    """One PI sample; ``state[0]`` is the integral of the error [m].
+
+    Returns ``(command, error, 0)``: the error ``sigma_d - sigma`` [m/s] is
+    reported as the sliding variable.
+    """
+    error = slip_ref * speed - (speed - radius * wheel_speed)
     u = p[0] * error + p[1] * state[0]
     saturated_high = u >= max_torque and error > 0.0
     saturated_low = u <= 0.0 and error < 0.0
     if not (saturated_high or saturated_low):
         state[0] += error * dt
-    return u
+    return u, error, 0.0
 
 
-@register("pi")
+@register("pi", kind=PI)
 @dataclass(frozen=True)
 class PIController(Controller):
     """PI controller on the slip velocity.
@@ -41,12 +45,11 @@ class PIController(Controller):
     kp: float = 400.0
     ki: float = 54.0
 
-    kind = PI
+    parameter_names = ("kp", "ki")
+    state_names = ("slip_error_integral_m",)
+    step = pi_step
 
     def __post_init__(self):
         super().__post_init__()
         self._check("kp", self.kp)
         self._check("ki", self.ki)
-
-    def parameters(self, vehicle, normal_force):
-        return np.array([self.kp, self.ki], dtype=float)

@@ -14,8 +14,6 @@ so the rig is simulated by :func:`railslip.engine.run_kernel` unchanged.
 """
 from dataclasses import dataclass
 
-import numpy as np
-
 from .._numba import kernel
 from ..adhesion import AdhesionModel
 from ..validation import check_number
@@ -28,31 +26,32 @@ CLOCK, RELEASED, RELEASE_TIME = 0, 1, 2
 
 
 @kernel
-def ramp_step(p, state, dt, speed, wheel_speed, radius, max_torque):
+def ramp_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref, rail_level,
+              radius, max_torque):
     """One sample of the ramp profile; returns the brake torque command [N m].
 
     ``p = [t_on [s], rate [N m/s], initial torque T_0 [N m], release slip [-],
     minimum speed for the slip test [m/s]]``. ``state[0]`` is the time since the
     start [s]; ``state[1]`` is 1 once the brake is released, ``state[2]`` the
-    release time [s].
+    release time [s]. Returns ``(command, 0, 0)``: no sliding variable, no estimate.
     """
     t = state[CLOCK]
     state[CLOCK] = t + dt
     if state[RELEASED] > 0.0:
-        return 0.0
+        return 0.0, 0.0, 0.0
     v = speed if speed > p[4] else p[4]
     slip = (speed - radius * wheel_speed) / v  # eq. (2) on the measured speeds
     if t >= p[0] and slip > p[3]:
         state[RELEASED] = 1.0
         state[RELEASE_TIME] = t
-        return 0.0
+        return 0.0, 0.0, 0.0
     if t < p[0]:
-        return 0.0
+        return 0.0, 0.0, 0.0
     command = p[2] + p[1] * (t - p[0])
-    return command if command < max_torque else max_torque
+    return (command if command < max_torque else max_torque), 0.0, 0.0
 
 
-@register("ramp")
+@register("ramp", kind=RAMP)
 @dataclass(frozen=True)
 class RampBrake(Controller):
     """Open-loop brake-torque ramp released at a slip threshold (the rig's brake, Fig. 12).
@@ -69,18 +68,21 @@ class RampBrake(Controller):
         Measured slip ratio above which the brake is released [-] (paper: 0.5).
     min_speed : float
         Speed floor of the slip test [m/s] (guards eq. 2 at standstill).
-    design_model : AdhesionModel or str
-        Unused by the ramp (kept for the controller contract); default ``"beam"``.
+    design_model : AdhesionModel or str, optional
+        Unused: the ramp is open loop (``uses_design_model = False``).
     """
 
-    design_model: AdhesionModel = "beam"
+    design_model: AdhesionModel = None
     start_time: float = 4.5
     rate: float = 4800.0
     initial_torque: float = 0.0
     release_slip: float = 0.5
     min_speed: float = 0.5
 
-    kind = RAMP
+    parameter_names = ("start_time", "rate", "initial_torque", "release_slip", "min_speed")
+    state_names = ("clock_s", "released", "release_time_s")
+    step = ramp_step
+    uses_design_model = False
 
     def __post_init__(self):
         super().__post_init__()
@@ -89,7 +91,3 @@ class RampBrake(Controller):
         self._check("initial_torque", self.initial_torque)
         self._check("min_speed", self.min_speed, strict=True)
         check_number("controller.release_slip", self.release_slip, 0.0, 1.0, True, True)
-
-    def parameters(self, vehicle, normal_force):
-        return np.array([self.start_time, self.rate, self.initial_torque, self.release_slip,
-                         self.min_speed], dtype=float)

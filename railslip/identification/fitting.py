@@ -32,13 +32,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import paper
-from ..adhesion import get_adhesion_model
+from collections.abc import Mapping
+
+from ..adhesion import ADHESION_MODELS, get_adhesion_model
 
 
 @dataclass(frozen=True)
 class ModelSpec:
-    """Which parameters of a registered adhesion model are fitted, within which bounds."""
+    """Which parameters of a registered adhesion model are fitted, within which bounds.
+
+    Built from the model's own declaration (its ``fit`` :class:`~railslip.adhesion.base.FitSpec`
+    and :meth:`~railslip.adhesion.AdhesionModel.fit_starts`); see :func:`fit_spec`.
+    """
 
     model: str
     free: tuple
@@ -58,31 +63,45 @@ class ModelSpec:
         slope = float(np.median(mu[small] / np.maximum(lam[small], 1e-4))) if small.any() \
             else 5.0
         slope = max(slope, 0.5)
-        kappa = self.fixed.get("renewal", paper.BRISTLE_RENEWAL)
-        if self.model == "beam":
-            return [[mu_pk * f, slope * normal_force, d] for f in (1.05, 1.3)
-                    for d in (0.005, 0.03)]
-        if self.model == "bristle":
-            return [[slope * kappa, b / mu_pk, g] for b in (0.6, 0.9) for g in (0.05, 0.3)]
-        if self.model == "dahl":
-            return [[slope * kappa, mu_pk], [slope * kappa, 1.2 * mu_pk]]
-        return [[slope * kappa, 0.6 * mu_pk, 1.2 * mu_pk, vs] for vs in (1.0, 5.0)]
+        return ADHESION_MODELS.get(self.model).fit_starts(mu_pk, slope, normal_force,
+                                                          dict(self.fixed))
 
 
-FIT_SPECS = {
-    "beam": ModelSpec("beam", ("mu_max", "traveling_stiffness", "decay"),
-                      (0.01, 1e3, 0.0), (2.0, 1e8, 1.0)),
-    "bristle": ModelSpec("bristle", ("stiffness", "beta", "gamma"), (1.0, 0.1, 0.0),
-                         (1e6, 100.0, 50.0), {"renewal": paper.BRISTLE_RENEWAL}),
-    "dahl": ModelSpec("dahl", ("stiffness", "coulomb"), (1.0, 0.01), (1e6, 2.0),
-                      {"renewal": paper.BRISTLE_RENEWAL}),
-    "lugre": ModelSpec("lugre", ("stiffness", "coulomb", "static", "stribeck_velocity"),
-                       (1.0, 0.005, 0.01, 0.01), (1e6, 2.0, 2.0, 100.0),
-                       {"renewal": paper.BRISTLE_RENEWAL, "stribeck_exponent": 0.5,
-                        "damping": 0.0, "viscous": 0.0}),
-}
-"""Fitted and held parameters of each model, with their bounds (SI)."""
-MODEL_NAMES = tuple(FIT_SPECS)
+def fit_spec(model):
+    """The :class:`ModelSpec` of a registered, identifiable model (ValueError otherwise)."""
+    cls = ADHESION_MODELS.get(model)
+    if cls.fit is None:
+        raise ValueError(f"adhesion model {model!r} declares no fit spec; identifiable: "
+                         f"{', '.join(identifiable_models())}")
+    fit = cls.fit
+    return ModelSpec(model, tuple(fit.free), tuple(fit.lower), tuple(fit.upper), dict(fit.fixed))
+
+
+def identifiable_models():
+    """Names of the registered models that declare a fit spec, in kind order."""
+    return tuple(c.name for c in ADHESION_MODELS.classes() if c.fit is not None)
+
+
+class _FitSpecs(Mapping):
+    """Live view ``name -> ModelSpec`` over the registry (includes user models)."""
+
+    def __getitem__(self, name):
+        if name not in identifiable_models():
+            raise KeyError(name)
+        return fit_spec(name)
+
+    def __iter__(self):
+        return iter(identifiable_models())
+
+    def __len__(self):
+        return len(identifiable_models())
+
+
+FIT_SPECS = _FitSpecs()
+"""Fitted and held parameters of each identifiable model, with their bounds (SI);
+each model declares its own (``fit``)."""
+MODEL_NAMES = ("beam", "bristle", "dahl", "lugre")
+"""The built-in identifiable models (``identifiable_models()`` lists user models too)."""
 
 
 @dataclass
@@ -145,8 +164,9 @@ class FitResult:
         """mu_max: the beam's parameter, the peak of the steady curve for the others [-]."""
         if not self.converged:
             return np.nan
-        if self.model == "beam":
-            return self.parameters["mu_max"]
+        own = getattr(ADHESION_MODELS.get(self.model), "mu_max_parameter", None)
+        if own is not None:
+            return self.parameters[own]
         return self.peak_coefficient
 
     def to_dict(self):
@@ -188,7 +208,7 @@ def fit_model(model, curve, initial_speed_kmh, normal_force=34.5e3, max_evaluati
     """
     from scipy.optimize import least_squares
 
-    spec = FIT_SPECS[model]
+    spec = fit_spec(model)
     lam = np.asarray(curve["slip_ratio"], float)
     mu = np.asarray(curve["adhesion_coefficient"], float)
     speed = np.asarray(curve["speed"], float)

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fitting import MODEL_NAMES, fit_model, speed_dependence
+from .fitting import fit_model, identifiable_models, speed_dependence
 from .io import ColumnMapping, read_record
 from .observe import observe
 
@@ -115,9 +115,10 @@ def identify(paths, models=("beam", "bristle"), mapping=None, wheel_inertia=60.0
         For the first bad record (file and row named), before any fitting.
     """
     mapping = mapping or ColumnMapping()
+    allowed = identifiable_models()
     for m in models:
-        if m not in MODEL_NAMES:
-            raise ValueError(f"unknown model {m!r}; allowed: {', '.join(MODEL_NAMES)}")
+        if m not in allowed:
+            raise ValueError(f"unknown model {m!r}; allowed: {', '.join(allowed)}")
     options = dict(wheel_inertia=wheel_inertia, viscous_friction=viscous_friction,
                    wheel_radius=wheel_radius, time_constant=time_constant, min_slip=min_slip,
                    bin_width=bin_width, max_slip=max_slip)

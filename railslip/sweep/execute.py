@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..batch import PackedBatch, run_packed
-from ..engine import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from ..layouts import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 from ..simulation import kernel_inputs
 from .spec import MAX_SEED, plan_from_json
 

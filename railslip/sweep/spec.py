@@ -46,7 +46,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from .. import __version__, presets  # noqa: F401  (registers the presets)
 from .._numba import source_digest
 from ..config import ConfigError, config_from_dict, read_toml
-from ..engine import METRICS
+from ..layouts import METRICS
 from ..validation import check_number
 
 

@@ -1,0 +1,191 @@
+"""The component contract, in one place.
+
+railslip's engine runs any controller against any adhesion model. Each of the
+two component types is a frozen dataclass that *describes itself*; the engine
+learns everything it needs from that description, and nothing about a
+component is written down anywhere else:
+
+========================  =====================================================
+declared by the class     used by
+========================  =====================================================
+``name``                  configs, the CLI, sweeps, the registry (unique)
+``kind``                  the compiled dispatch (unique integer code >= 0)
+``step``                  the compiled loop: one numba kernel with the type's
+                          signature (:data:`ADHESION_STEP_ARGS`,
+                          :data:`CONTROLLER_STEP_ARGS`)
+``parameter_names``       the packed parameter layout (:meth:`parameters`)
+``state_names``           the recorder: the component's state slots are stored
+                          under these channel names
+``fit`` (adhesion)        ``railslip identify``: free parameters, bounds, starts
+========================  =====================================================
+
+A class is registered with :func:`railslip.adhesion.register` or
+:func:`railslip.controllers.register` (a decorator); registration checks the
+declaration (unique name and kind, a compiled step with the right arguments,
+a layout that matches the class's fields) and refuses a bad one with a
+:class:`ComponentError` naming what is wrong. The compiled dispatch over kinds
+is generated from the registries (:mod:`railslip.dispatch`), so a registered
+component is wired by construction, and an unregistered kind code gives NaN
+and a failed run status, never another component's physics.
+
+See docs/extending.md for a worked example of a model and a controller
+written in a user's own file.
+"""
+import hashlib
+import inspect
+import sys
+
+from .layouts import ADHESION_STATE_SLOTS, CONTROLLER_STATE_SLOTS, Layout
+
+ADHESION_STEP_ARGS = ("p", "z", "slip_velocity", "wheel_linear_speed", "speed", "normal_force",
+                      "rail_level", "dt")
+"""Arguments of an adhesion model's compiled ``step``; it returns
+``(z_new, mu, dmu_dsigma, dz_dsigma)``: the state after ``dt`` with frozen inputs,
+the adhesion coefficient [-] and the sensitivities of both to the slip velocity
+[s/m], [s] (static models return ``z`` unchanged and ``dz_dsigma = 0``)."""
+
+ADHESION_STEADY_ARGS = ("p", "slip_velocity", "wheel_linear_speed", "speed", "normal_force",
+                        "rail_level")
+"""Arguments of an adhesion model's compiled ``steady``: the steady-state mu [-]
+at constant slip velocity and wheel speed."""
+
+CONTROLLER_STEP_ARGS = ("p", "state", "design_mu", "dt", "speed", "wheel_speed", "acceleration",
+                        "slip_ref", "rail_level", "radius", "max_torque")
+"""Arguments of a controller's compiled ``step``; it returns
+``(command [N m], sliding_variable, adhesion_torque_estimate [N m])``. ``state``
+is the controller's own array (:data:`railslip.layouts.CONTROLLER_STATE_SLOTS`
+slots); ``design_mu`` is the design model's adhesion coefficient at the measured
+slip (stepped by the engine; NaN when the controller declares no design model)."""
+
+
+class ComponentError(ValueError):
+    """A component declaration that breaks the contract."""
+
+
+def _code_digest(func):
+    """Hash of what a compiled step's machine code depends on: its module's source."""
+    py = getattr(func, "py_func", func)
+    digest = hashlib.sha1()
+    digest.update(f"{py.__module__}.{py.__qualname__}".encode())
+    module = sys.modules.get(py.__module__)
+    try:
+        digest.update(inspect.getsource(module).encode())
+    except (OSError, TypeError):
+        digest.update(py.__code__.co_code)
+        digest.update(repr(py.__code__.co_consts).encode())
+    return digest.hexdigest()
+
+
+class Registry:
+    """Registered components of one type: name -> class, kind -> class.
+
+    Parameters
+    ----------
+    what : str
+        ``"adhesion model"`` or ``"controller"`` (for messages).
+    kernels : dict
+        Compiled functions every class must declare: attribute -> argument names.
+    state_slots : int
+        Most state slots a component of this type may declare.
+    """
+
+    def __init__(self, what, kernels, state_slots):
+        self.what = what
+        self.kernels = kernels
+        self.state_slots = state_slots
+        self.by_name = {}
+        self.by_kind = {}
+        self.version = 0
+
+    def __contains__(self, name):
+        return name in self.by_name
+
+    def __getitem__(self, name):
+        return self.by_name[name]
+
+    def __iter__(self):
+        return iter(self.by_name)
+
+    def __len__(self):
+        return len(self.by_name)
+
+    def names(self):
+        """Registered names, sorted."""
+        return sorted(self.by_name)
+
+    def classes(self):
+        """Registered classes in kind order."""
+        return [self.by_kind[k] for k in sorted(self.by_kind)]
+
+    def get(self, name):
+        """The class registered as ``name`` (ValueError listing the allowed names)."""
+        try:
+            return self.by_name[name]
+        except (KeyError, TypeError):
+            raise ValueError(f"unknown {self.what} {name!r}; choose one of "
+                             f"{self.names()}") from None
+
+    def add(self, cls, name, kind):
+        """Check ``cls``'s declaration and register it (the decorators call this)."""
+        where = f"{self.what} {name!r} ({cls.__module__}.{cls.__qualname__})"
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ComponentError(f"{where}: the name must be an identifier-like string")
+        if isinstance(kind, bool) or not isinstance(kind, int) or kind < 0:
+            raise ComponentError(f"{where}: kind must be an integer >= 0, got {kind!r}")
+        if name in self.by_name and self.by_name[name] is not cls:
+            other = self.by_name[name]
+            raise ComponentError(f"{where}: the name {name!r} is taken by "
+                                 f"{other.__module__}.{other.__qualname__}")
+        if kind in self.by_kind and self.by_kind[kind] is not cls:
+            other = self.by_kind[kind]
+            raise ComponentError(f"{where}: kind {kind} is taken by {self.what} "
+                                 f"{other.name!r}; free kinds start at "
+                                 f"{max(self.by_kind) + 1}")
+        for attr, args in self.kernels.items():
+            func = cls.__dict__.get(attr, getattr(cls, attr, None))
+            if func is None:
+                raise ComponentError(f"{where}: declares no compiled {attr!r}")
+            py = getattr(func, "py_func", None)
+            if py is None or not hasattr(func, "compile"):
+                raise ComponentError(f"{where}: {attr!r} must be a numba kernel "
+                                     f"(decorate it with railslip.kernel)")
+            got = tuple(inspect.signature(py).parameters)
+            if len(got) != len(args):
+                raise ComponentError(f"{where}: {attr!r} must take {len(args)} arguments "
+                                     f"{args}, it takes {got}")
+        params = Layout(cls.parameter_names, f"{where} parameters")
+        states = Layout(cls.state_names, f"{where} states")
+        if states.size > self.state_slots:
+            raise ComponentError(f"{where}: at most {self.state_slots} state slots, declares "
+                                 f"{states.size}")
+        cls.name = name
+        cls.kind = kind
+        cls.parameter_layout = params
+        cls.state_layout = states
+        self.by_name[name] = cls
+        self.by_kind[kind] = cls
+        self.version += 1
+        return cls
+
+    def digest(self):
+        """Hash of every registered class's kind, name and compiled code."""
+        digest = hashlib.sha1()
+        for cls in self.classes():
+            digest.update(f"{cls.kind}:{cls.name}:".encode())
+            for attr in self.kernels:
+                digest.update(_code_digest(getattr(cls, attr)).encode())
+        return digest.hexdigest()
+
+
+ADHESION_MODELS = Registry("adhesion model", {"step": ADHESION_STEP_ARGS,
+                                              "steady": ADHESION_STEADY_ARGS},
+                           ADHESION_STATE_SLOTS)
+"""Registry of adhesion models."""
+
+CONTROLLERS = Registry("controller", {"step": CONTROLLER_STEP_ARGS}, CONTROLLER_STATE_SLOTS)
+"""Registry of controllers."""
+
+
+def registry_digest():
+    """Hash of both registries: the generated dispatch is named after it."""
+    return hashlib.sha1((ADHESION_MODELS.digest() + CONTROLLERS.digest()).encode()).hexdigest()

@@ -1,0 +1,81 @@
+"""Components from a user's own file: load it, and its models and controllers register.
+
+A plugin is an ordinary Python file (or an importable module name) that
+defines adhesion models or controllers with the ``@register`` decorators (see
+docs/extending.md). From Python, importing it is enough. From the command
+line, name it with ``railslip --plugin FILE COMMAND ...`` or in the environment
+variable ``RAILSLIP_PLUGINS`` (paths separated by ``os.pathsep``); the sweep
+hands the same files to its Dask workers, which load them before running.
+"""
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+
+LOADED = []
+"""Plugins loaded in this process, as given (paths or module names), in order."""
+
+ENV_VAR = "RAILSLIP_PLUGINS"
+
+
+class PluginError(ValueError):
+    """A plugin that cannot be loaded (the message names it)."""
+
+
+def _module_name(path):
+    digest = hashlib.sha1(path.encode()).hexdigest()[:10]
+    stem = "".join(c if c.isalnum() else "_" for c in os.path.splitext(os.path.basename(path))[0])
+    return f"railslip_plugin_{stem}_{digest}"
+
+
+def load_plugin(spec):
+    """Import a plugin file (``*.py``) or module name once; returns the module.
+
+    Raises
+    ------
+    PluginError
+        If the file is missing or raises while it is imported (a component that
+        breaks the contract raises :class:`~railslip.components.ComponentError`,
+        reported here with the plugin's name).
+    """
+    spec = str(spec)
+    is_file = spec.endswith(".py") or os.sep in spec
+    try:
+        if is_file:
+            path = os.path.realpath(spec)
+            if not os.path.isfile(path):
+                raise PluginError(f"plugin {spec}: no such file")
+            name = _module_name(path)
+            if name in sys.modules:
+                module = sys.modules[name]
+            else:
+                mspec = importlib.util.spec_from_file_location(name, path)
+                module = importlib.util.module_from_spec(mspec)
+                sys.modules[name] = module
+                try:
+                    mspec.loader.exec_module(module)
+                except BaseException:
+                    del sys.modules[name]
+                    raise
+        else:
+            module = importlib.import_module(spec)
+    except PluginError:
+        raise
+    except Exception as exc:  # the user's code: report, never a traceback at the CLI
+        raise PluginError(f"plugin {spec}: {type(exc).__name__}: {exc}") from exc
+    key = os.path.realpath(spec) if is_file else spec
+    if key not in LOADED:
+        LOADED.append(key)
+    return module
+
+
+def load_plugins(specs=(), env=True):
+    """Load each plugin of ``specs`` and, with ``env``, of ``RAILSLIP_PLUGINS``."""
+    specs = list(specs)
+    if env and os.environ.get(ENV_VAR):
+        specs = [s for s in os.environ[ENV_VAR].split(os.pathsep) if s] + specs
+    return [load_plugin(s) for s in specs]
+
+
+__all__ = ["LOADED", "PluginError", "load_plugin", "load_plugins"]
