@@ -18,6 +18,13 @@ from .scenario import SCENARIOS, Event, Scenario, get_scenario
 from . import presets  # noqa: E402,F401  (registers the named scenarios)
 from .simulation import simulate
 from .batch import run_batch
+from ._numba import kernel
+from .components import ComponentError
+from .adhesion.base import FitSpec
+from .adhesion.base import register as register_adhesion_model
+from .controllers.base import register as register_controller
+from .serialize import scenario_from_config, scenario_to_config
+from .plugins import load_plugin
 
 try:
     __version__ = version("railslip")
@@ -28,4 +35,6 @@ __all__ = ["ADHESION_MODELS", "ASMController", "Actuator", "AdhesionModel", "Adh
            "BeamModel", "BristleModel", "CONTROLLERS", "CaliperDisturbance", "Controller",
            "DahlModel", "Event", "LuGreModel", "PIController", "SCENARIOS", "Scenario",
            "Sensors", "SimulationResult", "Vehicle", "get_adhesion_model", "get_controller",
-           "get_scenario", "run_batch", "simulate"]
+           "get_scenario", "run_batch", "simulate", "kernel", "ComponentError", "FitSpec",
+           "register_adhesion_model", "register_controller", "scenario_from_config",
+           "scenario_to_config", "load_plugin"]

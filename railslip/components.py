@@ -167,6 +167,13 @@ class Registry:
         self.version += 1
         return cls
 
+    def unregister(self, name):
+        """Remove the component registered as ``name`` (for tests and interactive use)."""
+        cls = self.by_name.pop(name)
+        del self.by_kind[cls.kind]
+        self.version += 1
+        return cls
+
     def digest(self):
         """Hash of every registered class's kind, name and compiled code."""
         digest = hashlib.sha1()

@@ -324,3 +324,8 @@ def parse_config(text, source="<string>", record_interval_default=None):
 def load_config(path, record_interval_default=None):
     """Read and check a TOML file; returns a :class:`Scenario`."""
     return config_from_dict(read_toml(path=path), str(path), record_interval_default)
+
+
+scenario_from_parsed = scenario_from_config
+"""A parsed :class:`Config` -> Scenario (:func:`railslip.serialize.scenario_from_config`
+also takes a dict, and is the inverse of :func:`railslip.serialize.scenario_to_config`)."""

@@ -274,7 +274,9 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         v = v_new
         w = w_new
         t_end = t + h
-        if not (np.isfinite(v) and np.isfinite(w) and np.isfinite(z)):
+        # (mu and the command too: a kind no component has gives NaN there)
+        if not (np.isfinite(v) and np.isfinite(w) and np.isfinite(z) and np.isfinite(mu_star)
+                and np.isfinite(command)):
             status = STATUS_NONFINITE
             break
         if stopped:

@@ -237,24 +237,13 @@ __all__ = ["Event", "SCENARIOS", "Scenario", "get_controller", "get_scenario",
 
 
 def scenario_to_dict(scenario):
-    """JSON-ready description of a scenario (for provenance files next to results)."""
-    from dataclasses import asdict
+    """Provenance of a run: its full configuration and the reference slips it gives.
 
-    sc = scenario
-    out = {"name": sc.name,
-           "adhesion": sc.adhesion.to_dict(),
-           "controller": {"type": sc.controller.name,
-                          **{k: v for k, v in asdict(sc.controller).items()
-                             if k != "design_model"},
-                          "design_model": sc.controller.design_model.to_dict()},
-           "reference_slips": sc.reference_slips(),
-           "vehicle": asdict(sc.vehicle), "actuator": asdict(sc.actuator),
-           "sensors": asdict(sc.sensors), "disturbance": asdict(sc.disturbance),
-           "observer": asdict(sc.observer),
-           "rail_levels": dict(sc.rail_levels), "initial_rail": sc.initial_rail,
-           "events": [asdict(e) for e in sc.events]}
-    for key in ("initial_speed", "stop_speed", "normal_force", "normal_force_follows_mass",
-                "random_force_std", "random_force_interval", "seed", "dt", "max_time",
-                "design_speed", "lock_threshold", "record_interval"):
-        out[key] = getattr(sc, key)
-    return out
+    ``scenario`` is :func:`railslip.serialize.scenario_to_config` (which
+    :func:`railslip.serialize.scenario_from_config` turns back into the same
+    Scenario); ``reference_slips`` the design model's reference per rail condition.
+    """
+    from .serialize import scenario_to_config
+
+    return {"scenario": scenario_to_config(scenario),
+            "reference_slips": scenario.reference_slips()}

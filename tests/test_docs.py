@@ -37,3 +37,28 @@ def test_cli_reference_is_current():
 def test_examples_parse(name):
     sc = load_config(os.path.join(ROOT, "examples", name))
     assert sc.dt > 0
+
+
+def test_extending_shows_the_example_plugin_as_it_is():
+    """docs/extending.md quotes examples/my_components.py verbatim."""
+    blocks = _python_blocks("docs/extending.md")
+    with open(os.path.join(ROOT, "examples", "my_components.py")) as fh:
+        assert blocks[0] == fh.read()
+
+
+def test_extending_example_runs(tmp_path, monkeypatch):
+    import railslip
+    from railslip import plugins
+    from railslip.components import ADHESION_MODELS, CONTROLLERS
+
+    monkeypatch.chdir(ROOT)
+    try:
+        exec(compile(_python_blocks("docs/extending.md")[1], "extending.md", "exec"), {})
+    finally:
+        for reg, name in ((ADHESION_MODELS, "burckhardt"), (CONTROLLERS, "feedforward")):
+            if name in reg:
+                reg.unregister(name)
+        plugins.LOADED.clear()
+        for mod in [m for m in sys.modules if m.startswith("railslip_plugin_my_components")]:
+            del sys.modules[mod]
+    assert railslip

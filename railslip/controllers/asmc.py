@@ -155,6 +155,7 @@ class ASMController(Controller):
                              f"{self.mass_range!r}") from None
         check_number("controller.mass_range[0]", low, 0.0, 1.0, low_open=True)
         check_number("controller.mass_range[1]", high, low=1.0)
+        object.__setattr__(self, "mass_range", (low, high))  # a TOML list reads as a tuple
 
     def parameter_values(self, vehicle, normal_force):
         mass_n = vehicle.mass if self.nominal_mass is None else self.nominal_mass

@@ -141,8 +141,11 @@ _LAYER_LOCK = threading.Lock()
 _LAYER = []
 
 
-def run_chunk_remote(spec_json, source, indices):
+def run_chunk_remote(spec_json, source, indices, plugins=()):
     """Task run on a Dask worker: one chunk on one thread (the cluster gives parallelism).
+
+    ``plugins`` are the component files (:mod:`railslip.plugins`) the client
+    loaded; the worker loads them before it reads the spec.
 
     The batch kernel compiled for ``prange`` runs about 1.5x faster per thread than
     the serial one (docs/performance.md), so it is used with one thread when
@@ -150,6 +153,10 @@ def run_chunk_remote(spec_json, source, indices):
     (``omp``, ``tbb``); the first call in a process, under a lock, finds out.
     Both give identical results.
     """
+    if plugins:
+        from ..plugins import load_plugins
+
+        load_plugins(plugins, env=False)
     plan = plan_from_json(spec_json, source)
     prepared = prepare_chunk(plan, indices)
     if not _LAYER:

@@ -88,8 +88,11 @@ def _local(plan, chunks, workers):
 def _dask(plan, chunks, client):
     from distributed import as_completed
 
+    from ..plugins import LOADED
+
     spec_json = json.dumps(plan.raw, sort_keys=True)
-    futures = [client.submit(run_chunk_remote, spec_json, plan.source, c, pure=False,
+    plugins = tuple(LOADED)  # the workers load the same component files first
+    futures = [client.submit(run_chunk_remote, spec_json, plan.source, c, plugins, pure=False,
                              key=f"railslip-sweep-{plan.fingerprint}-{c[0]}-{time.time_ns()}")
                for c in chunks]
     try:

@@ -37,7 +37,7 @@ import itertools
 import json
 import math
 import re
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from typing import Any, List, Literal, Optional, Union
 
 import numpy as np
@@ -45,8 +45,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .. import __version__, presets  # noqa: F401  (registers the presets)
 from .._numba import source_digest
+from ..components import registry_digest
 from ..config import ConfigError, config_from_dict, read_toml
 from ..layouts import METRICS
+from ..serialize import scenario_to_config
 from ..validation import check_number
 
 
@@ -260,32 +262,12 @@ def _section_of(tokens):
     return None
 
 
-def _plain(value):
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    return value
-
-
 def _section_from_scenario(section, sc):
-    if section == "events":
-        return [{k: v for k, v in asdict(e).items() if v is not None} for e in sc.events]
+    """A preset's section as the configuration writes it (railslip.serialize)."""
+    config = scenario_to_config(sc)
     if section == "rail.levels":
-        return dict(sc.rail_levels)
-    if section == "adhesion":
-        return _plain(sc.adhesion.to_dict())
-    ctrl = sc.controller
-    out = {"type": ctrl.name}
-    for f in fields(ctrl):
-        value = getattr(ctrl, f.name)
-        if f.name == "design_model":
-            out["design_model"] = _plain(value.to_dict())
-        elif value is not None:
-            out[f.name] = _plain(value)
-    return out
+        return config["rail"]["levels"]
+    return config[section]
 
 
 def config_to_scenario(data, source="base"):
@@ -376,7 +358,8 @@ class SweepPlan:
         """
         keep = {k: v for k, v in self.raw.items()
                 if k not in ("chunk_size", "description", "name")}
-        keep["railslip"] = {"version": __version__, "source": source_digest()}
+        keep["railslip"] = {"version": __version__, "source": source_digest(),
+                            "components": registry_digest()}
         text = json.dumps(keep, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
