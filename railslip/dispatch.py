@@ -44,10 +44,12 @@ def _dispatcher(name, args, nan_outputs, entries):
     return "\n".join(lines) + "\n"
 
 
-def generate():
+def generate(template=None):
     """The generated part: ``(source, bindings)`` where ``bindings`` are the
     components' compiled steps, injected into the module under the names the
-    source uses."""
+    source uses. ``template`` is the engine module whose loops are compiled
+    (default :mod:`railslip.engine`)."""
+    template = template or _engine_module
     bindings = {}
     adh_step, adh_steady, ctrl_step = [], [], []
     for cls in ADHESION_MODELS.classes():
@@ -75,9 +77,9 @@ def generate():
         "",
         "# the engine's loops, compiled against the dispatchers above",
     ]
-    for fname in _engine_module.KERNELS:
+    for fname in template.KERNELS:
         parts.append(f"{fname} = kernel({fname})")
-    for fname in _engine_module.PARALLEL_KERNELS:
+    for fname in getattr(template, "PARALLEL_KERNELS", ()):
         parts.append(f"{fname} = parallel_kernel({fname})")
     return "\n".join(parts) + "\n", bindings
 
@@ -112,15 +114,24 @@ def _write_once(path, text):
     os.replace(tmp, path)
 
 
-def compiled():
-    """The engine compiled for the components registered now (a module).
+def compiled(template=None):
+    """An engine compiled for the components registered now (a module).
 
-    It holds ``run_kernel``, ``batch_parallel``, ``batch_serial``, ``steady_array``
-    and the dispatchers ``adhesion_step``, ``adhesion_steady``,
-    ``controller_step``. Built once per set of registered components and cached
-    in memory and (by numba) on disk.
+    Parameters
+    ----------
+    template : module, optional
+        An engine template: a module of plain-Python loops that call
+        ``adhesion_step``, ``adhesion_steady`` and ``controller_step`` and list
+        the functions to compile in ``KERNELS`` (and ``PARALLEL_KERNELS``), with
+        absolute imports only. Default :mod:`railslip.engine`, whose compiled
+        module holds ``run_kernel``, ``batch_parallel``, ``batch_serial``,
+        ``steady_array`` and the dispatchers.
+
+    Built once per template and set of registered components, and cached in
+    memory and (by numba) on disk.
     """
-    key = registry_digest()
+    template = template or _engine_module
+    key = (template.__name__, registry_digest())
     module = _COMPILED.get(key)
     if module is not None:
         return module
@@ -128,11 +139,12 @@ def compiled():
         module = _COMPILED.get(key)
         if module is not None:
             return module
-        generated, bindings = generate()
-        with open(_engine_module.__file__, encoding="utf-8") as fh:
+        generated, bindings = generate(template)
+        with open(template.__file__, encoding="utf-8") as fh:
             text = fh.read() + generated
-        digest = hashlib.sha1((source_digest() + key).encode()).hexdigest()[:20]
-        name = f"railslip_engine_{digest}"
+        digest = hashlib.sha1((source_digest() + key[1]).encode()).hexdigest()[:20]
+        stem = template.__name__.rsplit(".", 1)[-1]
+        name = f"railslip_{stem}_{digest}"
         path = os.path.join(_folder(), name + ".py")
         _write_once(path, text)
         spec = importlib.util.spec_from_file_location(name, path)
