@@ -156,29 +156,13 @@ def simulate(config, out_dir, dt, seed, no_plots):
         raise UserError(str(exc)) from None
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    from .scenario import scenario_to_dict
     from .simulation import simulate as run
 
     _make_out_dir(out_dir)
     con = _console()
     con.print(f"simulating {scenario.name} ...")
     result = run(scenario)
-    m = result.metrics
-    keys = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s", "brake_work_J",
-            "slip_mae", "peak_slip_ratio", "wheel_lock_events", "stopped", "end_time_s")
-    with open(os.path.join(out_dir, "metrics.csv"), "w") as fh:
-        fh.write(",".join(keys) + "\n")
-        fh.write(",".join(f"{m[k]:.6g}" if isinstance(m[k], float) else str(m[k])
-                          for k in keys) + "\n")
-    result.to_csv(os.path.join(out_dir, "timeseries.csv"))
-    with open(os.path.join(out_dir, "scenario.json"), "w") as fh:
-        json.dump(scenario_to_dict(scenario), fh, indent=2, default=float)
-    if not no_plots:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        fig = result.plot()
-        fig.savefig(os.path.join(out_dir, "summary.png"), dpi=110)
+    result.save(out_dir, plots=not no_plots)
     con.print(result.summary())
     con.print(f"wrote results to {out_dir}/")
     if not result.success:

@@ -96,6 +96,7 @@ class Registry:
         self.by_name = {}
         self.by_kind = {}
         self.version = 0
+        self._digest = (None, None)
 
     def __contains__(self, name):
         return name in self.by_name
@@ -175,13 +176,17 @@ class Registry:
         return cls
 
     def digest(self):
-        """Hash of every registered class's kind, name and compiled code."""
+        """Hash of every registered class's kind, name and compiled code (cached per
+        registry version)."""
+        if self._digest[0] == self.version:
+            return self._digest[1]
         digest = hashlib.sha1()
         for cls in self.classes():
             digest.update(f"{cls.kind}:{cls.name}:".encode())
             for attr in self.kernels:
                 digest.update(_code_digest(getattr(cls, attr)).encode())
-        return digest.hexdigest()
+        self._digest = (self.version, digest.hexdigest())
+        return self._digest[1]
 
 
 ADHESION_MODELS = Registry("adhesion model", {"step": ADHESION_STEP_ARGS,
@@ -193,6 +198,13 @@ CONTROLLERS = Registry("controller", {"step": CONTROLLER_STEP_ARGS}, CONTROLLER_
 """Registry of controllers."""
 
 
+_REGISTRY_DIGEST = [None, None]
+
+
 def registry_digest():
     """Hash of both registries: the generated dispatch is named after it."""
-    return hashlib.sha1((ADHESION_MODELS.digest() + CONTROLLERS.digest()).encode()).hexdigest()
+    versions = (ADHESION_MODELS.version, CONTROLLERS.version)
+    if _REGISTRY_DIGEST[0] != versions:
+        _REGISTRY_DIGEST[:] = [versions, hashlib.sha1(
+            (ADHESION_MODELS.digest() + CONTROLLERS.digest()).encode()).hexdigest()]
+    return _REGISTRY_DIGEST[1]

@@ -101,6 +101,45 @@ class SimulationResult:
         df = self.to_pandas()
         df.loc[:, list(TIMESERIES_COLUMNS)].to_csv(path, index=False, float_format="%.6g")
 
+    SAVED_METRICS = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s",
+                     "brake_work_J", "slip_mae", "peak_slip_ratio", "wheel_lock_events",
+                     "stopped", "end_time_s")
+    """Columns of the ``metrics.csv`` written by :meth:`save`."""
+
+    def save(self, folder, plots=True):
+        """Write ``metrics.csv``, ``timeseries.csv`` (:meth:`to_csv`), ``scenario.json``
+        (the full configuration, :func:`railslip.serialize.scenario_to_config`, and the
+        reference slips) and, with ``plots``, ``summary.png`` into an existing ``folder``.
+
+        Returns the paths written.
+        """
+        import json
+        import os
+
+        from .scenario import scenario_to_dict
+
+        m = self.metrics
+        paths = [os.path.join(folder, n) for n in ("metrics.csv", "timeseries.csv",
+                                                   "scenario.json")]
+        with open(paths[0], "w") as fh:
+            fh.write(",".join(self.SAVED_METRICS) + "\n")
+            fh.write(",".join(f"{m[k]:.6g}" if isinstance(m[k], float) else str(m[k])
+                              for k in self.SAVED_METRICS) + "\n")
+        self.to_csv(paths[1])
+        with open(paths[2], "w") as fh:
+            json.dump(scenario_to_dict(self.scenario), fh, indent=2, default=float)
+        if plots:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+
+            fig = self.plot()
+            paths.append(os.path.join(folder, "summary.png"))
+            fig.savefig(paths[-1], dpi=110)
+            plt.close(fig)
+        return paths
+
     def plot(self, ax=None):
         """Plot speeds, slip and brake torque against time; returns the figure."""
         from .plotting import plot_result
