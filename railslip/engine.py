@@ -19,12 +19,13 @@ import numpy as np
 
 from ._numba import kernel
 from .actuator import actuator_step
-from .adhesion.kernels import adhesion_step
+from .adhesion.kernels import adhesion_limit, adhesion_step
+from .controllers.asmc import ASMC, THETA_MASS
 from .controllers.base import STATE_SIZE
 from .controllers.kernels import controller_step
 from .measurement import acceleration_filter
 from .observer import observer_step
-from .plant import disturbance_torque, plant_step, viscous_coefficient
+from .plant import bounded_random_force, disturbance_torque, plant_step, viscous_coefficient
 from .slip import slip_ratio
 
 # ---------------------------------------------------------------- layouts
@@ -51,8 +52,11 @@ CHANNELS = ("time_s", "speed_m_s", "wheel_speed_rad_s", "slip_ratio", "slip_rati
             "disturbance_torque_Nm", "mass_kg", "normal_force_N", "rail_level",
             "distance_m", "sliding_variable", "adhesion_torque_estimate_Nm",
             "theta_mass", "theta_viscous", "acceleration_estimate_m_s2", "viscous_Nms",
-            "adhesion_coefficient_estimate")
-"""Names of the recorded channels, in order (SI units as the suffix says)."""
+            "adhesion_coefficient_estimate", "mass_estimate_kg")
+"""Names of the recorded channels, in order (SI units as the suffix says).
+
+``mass_estimate_kg`` is the ASMC's adaptive estimate ``1 / (1/M_n + theta_hat_1)``
+(0 for controllers without one)."""
 N_CHANNELS = len(CHANNELS)
 
 
@@ -146,13 +150,16 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
 
         # 4. adhesion and plant
         j = int(t / noise_dt + 1e-9)
-        f_rand = noise[j] if j < noise.size else 0.0
+        # the random force scales with the normal force (its std is given at t = 0)
+        f_rand = noise[j] * normal / schedule[0, S_NORMAL] if j < noise.size else 0.0
         f_res = plant_p[P_RESIST] * v * v
         wheel_linear = radius * w
         sigma = v - wheel_linear
         z_new, mu_star, dmu, dz = adhesion_step(adh_kind, adh_p, z, sigma, wheel_linear, v,
                                                 normal, level, dt)
-        v_new, w_new, dsig, f_adh = plant_step(v, w, mass, inertia, radius, viscous, normal,
+        f_rand = bounded_random_force(f_rand, normal * mu_star, normal * adhesion_limit(
+            adh_kind, adh_p, abs(sigma), level))
+        v_new, w_new, dsig, f_adh, f_rand = plant_step(v, w, mass, inertia, radius, viscous, normal,
                                                mu_star, dmu, f_rand, f_res, torque, t_dist, dt)
         z = z_new + dz * dsig
         lam = slip_ratio(v, wheel_linear)
@@ -182,6 +189,8 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
             r_[20] = accel
             r_[21] = viscous
             r_[22] = ta_obs / (normal * radius) if normal > 0.0 else 0.0
+            r_[23] = (1.0 / (1.0 / ctrl_p[6] + ctrl_state[THETA_MASS])
+                      if ctrl_kind == ASMC else 0.0)
             rows += 1
 
         # 5. metrics over the step (the last one only up to the stop crossing)

@@ -32,10 +32,18 @@ BEAM_DECAY_H_PER_KM = 0.005     # reconstructed, R3: a of eq. (7) [h/km]
 BRISTLE_RENEWAL = 100.0         # reconstructed, R4: relaxation length 10 mm [1/m]
 
 
-def rig_beam(v0_kmh=100.0):
-    """Beam model of the rig rail at initial braking speed ``v0_kmh`` (R3)."""
+def _creep(creep_exponent):
+    return {} if creep_exponent is None else {"creep_exponent": float(creep_exponent)}
+
+
+def rig_beam(v0_kmh=100.0, creep_exponent=None):
+    """Beam model of the rig rail at initial braking speed ``v0_kmh`` (R3).
+
+    ``creep_exponent``: n of the rail's effect on the creep stiffness (R6); default the
+    model's.
+    """
     return BeamModel(mu_max=MU_MAX[float(v0_kmh)], traveling_stiffness=TRAVELING_STIFFNESS,
-                     decay=BEAM_DECAY_H_PER_KM * 3.6)
+                     decay=BEAM_DECAY_H_PER_KM * 3.6, **_creep(creep_exponent))
 
 
 # derived, R4: least-squares fit of the bristle steady curve (kappa fixed) to
@@ -54,14 +62,14 @@ BRISTLE_FITS = {
 }
 
 
-def rig_bristle(v0_kmh=100.0):
+def rig_bristle(v0_kmh=100.0, creep_exponent=None):
     """Bristle model of the rig rail at initial braking speed ``v0_kmh`` (derived, R4)."""
-    return BristleModel(**BRISTLE_FITS[float(v0_kmh)])
+    return BristleModel(**BRISTLE_FITS[float(v0_kmh)], **_creep(creep_exponent))
 
 
-def rig_bristle_100():
+def rig_bristle_100(creep_exponent=None):
     """Bristle model of the rig rail at 100 km/h, fitted to :func:`rig_beam` (R4)."""
-    return BristleModel(**BRISTLE_100)
+    return BristleModel(**BRISTLE_100, **_creep(creep_exponent))
 
 
 # ----------------------------------------------------------- Section 7
@@ -69,8 +77,8 @@ SECTION7_SPEED = kmh_to_ms(100.0)       # paper
 SECTION7_STOP_SPEED = kmh_to_ms(5.0)    # paper
 SECTION7_SWITCH_TIME = 25.0             # paper [s]
 SECTION7_MASS = (3517.0, 5276.0)        # paper [kg]
-SECTION7_DRY_LEVEL = 0.2968              # calibrated, R6: PI-beam distance and time
-SECTION7_WET_RATIO = 0.4355             # derived, R6: wet peak = 1/2 dry peak of the plant
+SECTION7_DRY_LEVEL = 0.2940              # calibrated, R6: PI-beam distance and time
+SECTION7_WET_RATIO = 0.5                # derived, R6: wet peak = 1/2 dry peak of the plant (n = 1: exact)
 SECTION7_RANDOM_FORCE_STD = 200.0       # reconstructed, R7 [N]
 SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
 
@@ -82,10 +90,10 @@ ASMC_GAINS = dict(**ASMC_PRINTED,                                # paper, Table 
                   integral_limit=0.0)                            # paper: no anti-windup
 
 
-def design_model(name):
+def design_model(name, creep_exponent=None):
     """The controller's design model: ``"beam"`` or ``"bristle"`` (rig rail, 100 km/h)."""
     if name == "beam":
-        return rig_beam(100.0)
+        return rig_beam(100.0, creep_exponent)
     if name == "bristle":
-        return rig_bristle_100()
+        return rig_bristle_100(creep_exponent)
     raise ValueError(f"design_model must be 'beam' or 'bristle', got {name!r}")

@@ -103,6 +103,32 @@ def viscous_coefficient(b0, growth, time):
 
 
 @kernel
+def bounded_random_force(random_force, adhesion_force, limit_force):
+    """The random adhesion force, physically bounded (R7, R14 of docs/reconstruction.md).
+
+    It is a scatter of the adhesion coefficient around the creep curve, so it can
+    at most cancel the deterministic ``adhesion_force`` (never reverse it: it cannot
+    push a wheel that transmits no force, at rest or rolling freely) and at most
+    double it, and the total cannot exceed the friction limit ``limit_force`` [N].
+    """
+    a = abs(adhesion_force)
+    if limit_force <= 0.0:
+        return 0.0
+    random_force *= min(a / limit_force, 1.0)  # scatter of the mobilised friction
+    room = limit_force - a
+    high = a if a < room else room
+    if high < 0.0:
+        high = 0.0
+    sign = 1.0 if adhesion_force >= 0.0 else -1.0
+    f = sign * random_force
+    if f > high:
+        f = high
+    elif f < -a:
+        f = -a
+    return sign * f
+
+
+@kernel
 def plant_step(speed, wheel_speed, mass, inertia, radius, viscous, normal_force,
                mu_star, dmu_dsigma, random_force, running_force, brake_torque,
                disturbance, dt):
@@ -114,16 +140,30 @@ def plant_step(speed, wheel_speed, mass, inertia, radius, viscous, normal_force,
 
     Returns
     -------
-    (speed_new, wheel_speed_new, delta_sigma, adhesion_force)
-        ``adhesion_force`` [N] is the deterministic force used over the step.
+    (speed_new, wheel_speed_new, delta_sigma, adhesion_force, random_force)
+        ``adhesion_force`` [N] is the deterministic force used over the step,
+        ``random_force`` [N] the random force applied (bounded, R14).
     """
     slope = normal_force * (dmu_dsigma if dmu_dsigma > 0.0 else 0.0)
-    force0 = normal_force * mu_star + random_force
     av = dt / mass
     bw = dt / (inertia + dt * viscous)
+    den = 1.0 + (av + radius * radius * bw) * slope
+    if random_force != 0.0:
+        # Friction can bring the sliding to rest but never reverse it: the random part
+        # may not change the sign of the slip velocity the step would give without it
+        # (R14). dsig is linear in the random force with slope -(av + r^2 bw) / den.
+        f_det = normal_force * mu_star
+        drive_det = -viscous * wheel_speed + radius * f_det - brake_torque - disturbance
+        sig_det = speed - radius * wheel_speed + (
+            -av * (f_det + running_force) - radius * bw * drive_det) / den
+        sig_rand = -(av + radius * radius * bw) / den * random_force
+        if sig_det == 0.0:
+            random_force = 0.0
+        elif sig_det * (sig_det + sig_rand) < 0.0:
+            random_force = random_force * (-sig_det / sig_rand)
+    force0 = normal_force * mu_star + random_force
     wheel_drive = -viscous * wheel_speed + radius * force0 - brake_torque - disturbance
-    dsig = (-av * (force0 + running_force) - radius * bw * wheel_drive) / (
-        1.0 + (av + radius * radius * bw) * slope)
+    dsig = (-av * (force0 + running_force) - radius * bw * wheel_drive) / den
     dv = -av * (force0 + running_force + slope * dsig)
     dw = bw * (wheel_drive + radius * slope * dsig)
     if wheel_speed + dw < 0.0:
@@ -131,4 +171,9 @@ def plant_step(speed, wheel_speed, mass, inertia, radius, viscous, normal_force,
         dw = -wheel_speed
         dv = -av * (force0 + running_force + slope * radius * wheel_speed) / (1.0 + av * slope)
         dsig = dv + radius * wheel_speed
-    return speed + dv, wheel_speed + dw, dsig, normal_force * mu_star + slope * dsig
+    if speed + dv < 0.0 and brake_torque > 0.0:
+        # Standstill: static friction holds a braked vehicle at rest (R14).
+        dv = -speed
+        dsig = dv - dw * radius
+    return (speed + dv, wheel_speed + dw, dsig, normal_force * mu_star + slope * dsig,
+            random_force)

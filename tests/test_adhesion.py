@@ -116,11 +116,28 @@ def test_exact_update_is_step_size_independent():
     assert z == pytest.approx(z1, rel=1e-12)
 
 
-def test_rail_level_scales_friction_limit_not_creep_stiffness():
-    m = BristleModel()
+@pytest.mark.parametrize("cls", [BeamModel, BristleModel])
+def test_creep_exponent_sets_how_the_rail_enters_the_creep_stiffness(cls):
     small = 1e-5
-    assert m.steady_state(small, V, 0.3) == pytest.approx(m.steady_state(small, V, 1.0), rel=1e-3)
-    assert m.steady_state(0.5, V, 0.3) < 0.4 * m.steady_state(0.5, V, 1.0)
+    # n = 0: the rail level scales the friction limit only, the initial slope is kept
+    m0 = cls(creep_exponent=0.0)
+    assert m0.steady_state(small, V, 0.3) == pytest.approx(m0.steady_state(small, V, 1.0),
+                                                           rel=1e-3)
+    assert m0.steady_state(0.5, V, 0.3) < 0.4 * m0.steady_state(0.5, V, 1.0)
+    assert m0.peak(V, 0.3)[0] < 0.7 * m0.peak(V, 1.0)[0]
+    # n = 1 (default): the whole curve scales by the level, its peak slip stays
+    m1 = cls()
+    assert m1.creep_exponent == 1.0
+    lam = np.linspace(0.001, 0.6, 50)
+    np.testing.assert_allclose(m1.steady_state(lam, V, 0.3), 0.3 * m1.steady_state(lam, V, 1.0),
+                               rtol=1e-9)
+    assert m1.peak(V, 0.3)[0] == pytest.approx(m1.peak(V, 1.0)[0], rel=1e-4)
+    # n = 2: the slope falls faster than the friction, the peak moves to larger slip
+    m2 = cls(creep_exponent=2.0)
+    assert m2.peak(V, 0.3)[0] > 1.5 * m2.peak(V, 1.0)[0]
+    # the time-stepped bristle state converges to the same steady curve
+    assert m1.steady_state(small, V, 0.3) == pytest.approx(0.3 * m1.steady_state(small, V, 1.0),
+                                                           rel=1e-6)
 
 
 @pytest.mark.parametrize("name", sorted(ADHESION_MODELS))

@@ -8,7 +8,7 @@ from railslip.adhesion import ADHESION_MODELS, get_adhesion_model
 from railslip.controllers import ASMController, PIController, get_controller
 from railslip.measurement import Sensors
 from railslip.plant import CaliperDisturbance, Vehicle
-from railslip.scenario import Scenario
+from railslip.scenario import Event, Scenario
 from railslip.simulation import simulate
 
 
@@ -16,7 +16,7 @@ def nominal_scenario(dt=1e-4, mass_ratio=1.3, viscous=0.4):
     """The plant the ASMC is derived on: no actuator dynamics, disturbance, noise or
     running resistance, and the controller's own adhesion model; only the mass and
     the viscous coefficient differ from the controller's nominal values."""
-    model = paper.rig_bristle_100()
+    model = paper.rig_bristle_100(creep_exponent=0.0)
     ctrl = ASMController(design_model=model, reaching_d=0.5, rho=0.4, reaching_k=0.2,
                          boundary_layer=0.5, adaptation_mass=2e-6, adaptation_viscous=0.5,
                          nominal_mass=3517.0, nominal_viscous=0.25, integral_limit=0.0,
@@ -94,7 +94,11 @@ def test_reference_slip_defaults_to_the_design_peak():
     refs = ctrl.reference_slips({"dry": 1.0, "wet": 0.5}, 100 / 3.6, 34.5e3)
     assert refs["dry"] == pytest.approx(beam.peak(100 / 3.6, 1.0)[0])
     assert refs["wet"] == pytest.approx(beam.peak(100 / 3.6, 0.5)[0])
-    assert refs["wet"] < refs["dry"]
+    # the whole curve scales with the rail (creep exponent 1): the peak slip stays
+    assert refs["wet"] == pytest.approx(refs["dry"], rel=1e-4)
+    limit_only = PIController(design_model=paper.design_model("beam", creep_exponent=0.0))
+    refs0 = limit_only.reference_slips({"dry": 1.0, "wet": 0.5}, 100 / 3.6, 34.5e3)
+    assert refs0["wet"] < 0.6 * refs0["dry"]  # the friction limit alone moves the peak
 
 
 @pytest.mark.parametrize("bad", [{"reference_slip": {"dry": 1.2}}, {"reference_slip": {"dry": 0}},
@@ -107,3 +111,58 @@ def test_bad_controller_settings_are_refused(bad):
 def test_unknown_controller_lists_choices():
     with pytest.raises(ValueError, match="asmc"):
         get_controller("bang-bang", design_model="beam")
+
+
+def _mass_step_scenario(**gains):
+    sc = nominal_scenario(mass_ratio=1.0)
+    ctrl = sc.controller
+    ctrl = ASMController(**{**{f: getattr(ctrl, f) for f in ctrl.__dataclass_fields__}, **gains})
+    return sc.replace(controller=ctrl, max_time=25.0, stop_speed=20 / 3.6,
+                      events=(Event(5.0, mass=5276.0),), normal_force_follows_mass=False)
+
+
+def test_adaptive_mass_estimate_moves_towards_the_true_mass_after_a_step():
+    sc = _mass_step_scenario()
+    assert sc.controller.adaptation_window == 1.0
+    res = simulate(sc)
+    s = res.series
+    true_inv = 1.0 / 5276.0
+    inv = 1.0 / s["mass_estimate_kg"]
+    before = inv[np.searchsorted(s["time_s"], 5.0)]
+    after = inv[np.searchsorted(s["time_s"], 15.0)]
+    assert abs(after - true_inv) < 0.8 * abs(before - true_inv)
+    assert 3517.0 * 1.1 < s["mass_estimate_kg"][-1] < 5276.0 * 1.1
+
+
+def test_mass_estimate_does_not_move_without_adaptation():
+    # the same check fails when the adaptation is switched off
+    sc = _mass_step_scenario(adaptation_mass=0.0, adaptation_viscous=0.0)
+    s = simulate(sc).series
+    inv = 1.0 / s["mass_estimate_kg"]
+    before = inv[np.searchsorted(s["time_s"], 5.0)]
+    after = inv[np.searchsorted(s["time_s"], 15.0)]
+    assert after == before == pytest.approx(1.0 / 3517.0)
+
+
+def test_adaptation_window_holds_the_estimates_in_the_reaching_phase():
+    # a large initial sliding variable (|s| > window) leaves theta_hat untouched
+    sc = _mass_step_scenario(adaptation_window=0.1)
+    s = simulate(sc).series
+    outside = np.abs(s["sliding_variable"]) > 0.1
+    assert outside[:10].all()
+    d_theta = np.diff(s["theta_mass"])
+    assert np.all(d_theta[outside[1:] & outside[:-1]] == 0.0)
+
+
+def test_section7_asmc_bristle_mass_estimate_follows_the_mass_step():
+    from railslip.presets import paper_section7
+
+    res = simulate(paper_section7("asmc", "bristle", record_interval=0.1))
+    s = res.series
+    m = s["mass_estimate_kg"]
+    at = lambda t: m[np.searchsorted(s["time_s"], t)]  # noqa: E731
+    lo, hi = res.scenario.controller.parameters(res.scenario.vehicle, 34.5e3)[11:13]
+    # not driven into the projection box by the brake application
+    assert 1 / (1 / 3517 + hi) < at(5.0) < 1 / (1 / 3517 + lo)
+    # after the step at 25 s the estimate moves towards the true 5,276 kg
+    assert abs(at(45.0) - 5276.0) < 0.6 * abs(at(25.0) - 5276.0)

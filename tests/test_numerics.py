@@ -27,10 +27,18 @@ def test_first_order_convergence_on_a_smooth_case():
 
 
 def test_random_force_is_defined_independently_of_dt():
+    from railslip.simulation import kernel_inputs
+
+    # the drawn sequence lives on its own 10 ms grid, whatever the step
+    na = kernel_inputs(paper_section7("pi", "beam", dt=1e-3))[0][5]
+    nb = kernel_inputs(paper_section7("pi", "beam", dt=5e-4))[0][5]
+    np.testing.assert_array_equal(na, nb)
+    # the applied force is bounded by the state (R14), so it converges with dt
     a = simulate(paper_section7("pi", "beam", dt=1e-3, record_interval=0.01))
     b = simulate(paper_section7("pi", "beam", dt=5e-4, record_interval=0.01))
     n = min(a.time.size, b.time.size)
-    np.testing.assert_array_equal(a["random_force_N"][:n], b["random_force_N"][:n])
+    diff = a["random_force_N"][:n] - b["random_force_N"][:n]
+    assert np.sqrt(np.mean(diff ** 2)) < 0.02 * np.sqrt(np.mean(a["random_force_N"][:n] ** 2))
 
 
 def test_same_seed_same_result_other_seed_other_noise():

@@ -61,16 +61,53 @@ def test_printed_asmc_gains_have_no_margin_at_the_adhesion_peak():
     assert -25 < pm < 5
 
 
-def test_printed_asmc_gains_are_stable_on_the_creep_side():
+def test_bristle_design_gains_follow_the_design_rule():
+    # the bristle design's D, rho (lost in Table 4) give its loop, at its own reference
+    # slip on the plant, the phase margin the printed beam gains give the beam design
+    from railslip.readings import asmc_bristle_gains
+
     g = paper.ASMC_GAINS
     plant = paper.rig_bristle_100()
     level = paper.SECTION7_DRY_LEVEL
-    beam_ref = paper.design_model("beam").peak(V, level)[0]
-    k_a = natural_damping(plant, beam_ref, V, level)
-    assert k_a > 0.5
-    _, pm = margins(lambda w: asmc_loop(w, g["reaching_d"], g["rho"], g["reaching_k"],
-                                        g["boundary_layer"], natural_damping=k_a))
-    assert pm > 20
+    rule = asmc_bristle_gains()
+
+    def pm(design, d, rho):
+        ref = paper.design_model(design).peak(V, level)[0]
+        k_a = natural_damping(plant, ref, V, level)
+        return margins(lambda w: asmc_loop(w, d, rho, g["reaching_k"], g["boundary_layer"],
+                                           natural_damping=k_a))[1]
+
+    beam_pm = pm("beam", g["reaching_d"], g["rho"])
+    assert pm("bristle", rule["reaching_d"], rule["rho"]) == pytest.approx(beam_pm, abs=0.05)
+    assert rule["reaching_d"] / rule["rho"] == pytest.approx(g["reaching_d"] / g["rho"])
+    # documented values (docs/reconstruction.md, R8)
+    assert rule["reaching_d"] == pytest.approx(1.439, abs=2e-3)
+    assert rule["rho"] == pytest.approx(1.466, abs=2e-3)
+    assert rule["reaching_d"] < g["reaching_d"]  # not a copy of the beam values
+
+
+def test_force_reading_of_the_pi_gains_is_r_times_the_printed_numbers():
+    from railslip.presets import paper_controller
+    from railslip.readings import SHIPPED
+
+    ctrl = paper_controller("pi", "beam")
+    assert SHIPPED.pi_units == "force"
+    assert ctrl.kp == pytest.approx(paper.WHEEL_RADIUS * 400.0)
+    assert ctrl.ki == pytest.approx(paper.WHEEL_RADIUS * 54.0)
+    torque = paper_controller("pi", "bristle", SHIPPED.replace(pi_units="torque"))
+    assert (torque.kp, torque.ki) == (650.0, 27.0)
+
+
+def test_creep_exponent_keeps_the_peak_slips_in_the_papers_range():
+    # "the maximum adhesion force occurs when the slip ratio is approximately between
+    # 0.1 and 0.4": with n = 1 both models keep their rig peaks on both Section 7 rails
+    level = paper.SECTION7_DRY_LEVEL
+    for rail in (level, level * paper.SECTION7_WET_RATIO):
+        for design in ("beam", "bristle"):
+            lam = paper.design_model(design).peak(V, rail)[0]
+            assert 0.1 <= lam <= 0.4
+    # n = 0 puts the beam design's dry peak at a third of that
+    assert paper.design_model("beam", 0.0).peak(V, level)[0] < 0.07
 
 
 @pytest.mark.parametrize("design", ["beam", "bristle"])

@@ -92,8 +92,8 @@ def test_plant_step_holds_a_locked_wheel():
     # a wheel at rest with a brake torque far above the adhesion torque stays at rest
     v, w = 20.0, 0.0
     for _ in range(100):
-        v_new, w_new, dsig, force = plant_step(v, w, M, J, r, 0.25, N, mu_slide, slope, 0.0,
-                                               0.0, 20e3, 0.0, dt)
+        v_new, w_new, dsig, force, _ = plant_step(v, w, M, J, r, 0.25, N, mu_slide, slope,
+                                                  0.0, 0.0, 20e3, 0.0, dt)
         assert w_new == 0.0
         # eq. (4) with the adhesion force linearised over the step
         assert (v_new - v) / dt == pytest.approx(-force / M, rel=1e-12)
@@ -101,7 +101,7 @@ def test_plant_step_holds_a_locked_wheel():
         v = v_new
     assert v == pytest.approx(20.0 - 0.1 * mu_slide * N / M, rel=1e-3)
     # a spinning wheel braked hard enough reaches rest within the step, not below it
-    v_new, w_new, dsig, _ = plant_step(20.0, 1.0, M, J, r, 0.25, N, mu_slide, slope, 0.0, 0.0,
-                                       1e6, 0.0, dt)
+    v_new, w_new, dsig, _, _ = plant_step(20.0, 1.0, M, J, r, 0.25, N, mu_slide, slope, 0.0,
+                                          0.0, 1e6, 0.0, dt)
     assert w_new == 0.0
     assert dsig == pytest.approx((v_new - 20.0) + r * 1.0, rel=1e-12)

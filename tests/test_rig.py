@@ -114,7 +114,7 @@ def test_cli_rig_writes_measured_signals_and_truth(tmp_path):
     assert tuple(df.columns) == RIG_COLUMNS
     assert len(df) > 5000
     meta = json.loads((tmp_path / "rig100.json").read_text())
-    assert meta["true_model"] == {"model": "bristle", **paper.BRISTLE_FITS[100.0]}
+    assert meta["true_model"] == paper.rig_bristle(100.0).to_dict()
     assert meta["noise_std"] == {"speed_m_s": 0.03, "wheel_speed_rad_s": 0.03,
                                  "brake_torque_Nm": 20.0, "normal_force_N": 150.0}
     assert meta["seed"] == 7

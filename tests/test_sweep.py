@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from railslip import paper
 from railslip.engine import METRICS
 from railslip.simulation import simulate
 from railslip.sweep import SpecError, StoreError, parse_spec, run_sweep
@@ -117,7 +118,7 @@ def test_paths_reach_preset_sections(plan):
     assert sc.controller.kp == 500.0 and sc.controller.name == "pi"
     assert sc.reference_slips()["wet"] == 0.07
     assert sc.events[0].time == 12.5 and sc.events[0].mass == 5276.0
-    assert sc.rail_levels == {"dry": pytest.approx(0.2968), "wet": 0.11}
+    assert sc.rail_levels == {"dry": pytest.approx(paper.SECTION7_DRY_LEVEL), "wet": 0.11}
     assert values["actuator.dead_time"] == pytest.approx(0.123, abs=1e-12)  # snapped to dt
     assert sc.actuator.dead_time == pytest.approx(0.123, abs=1e-12)
 

@@ -3,8 +3,8 @@
 Every model gives the adhesion coefficient ``mu`` for a slip velocity
 ``sigma = v - r w`` [m/s], a wheel circumferential speed ``r w`` [m/s], a vehicle
 speed ``v`` [m/s], a normal force ``N`` [N] and a rail level ``c`` [-] (1 on the
-reference rail; the rail condition scales the friction limit, never the elastic
-creep stiffness).
+reference rail; the rail condition scales the friction limit, and for the beam and
+bristle models the creep stiffness by ``c^n``, n = ``creep_exponent``).
 
 Adding a model (checklist)
 --------------------------
@@ -23,6 +23,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..validation import check_number
+
+CREEP_EXPONENT = 1.0
+"""Default creep exponent n of the beam and bristle models: on a rail of level c the
+creep stiffness is c^n times the reference rail's (docs/reconstruction.md, R6)."""
 
 ADHESION_MODELS = {}
 """Registry: model name -> class."""

@@ -18,7 +18,8 @@ import numpy as np
 
 from .._numba import kernel
 from ..slip import MIN_SPEED
-from .base import AdhesionModel, register
+from ..validation import check_number
+from .base import CREEP_EXPONENT, AdhesionModel, register
 
 BEAM = 0
 
@@ -27,11 +28,11 @@ BEAM = 0
 def beam_mu_and_slope(p, slip_ratio, speed, normal_force, rail_level):
     """Adhesion coefficient of eq. (10) and its derivative with respect to slip ratio.
 
-    ``p = [mu_max, traveling_stiffness K_x [N], decay a [s/m]]``. The rail level
-    scales the friction limit ``mu_max`` (not the elastic stiffness ``K_x``).
+    ``p = [mu_max, traveling_stiffness K_x [N], decay a [s/m], creep exponent n]``. The
+    rail level c scales the friction limit ``mu_max`` and the stiffness by ``c^n`` (R6).
     """
     mu_max = p[0] * rail_level
-    stiffness = p[1]
+    stiffness = p[1] * (rail_level ** p[3] if p[3] != 0.0 else 1.0)
     decay = p[2]
     sign = 1.0 if slip_ratio >= 0.0 else -1.0
     lam = abs(slip_ratio)
@@ -76,11 +77,17 @@ class BeamModel(AdhesionModel):
     decay : float
         Decay a of the dynamic friction, eq. (7), mu_d = mu_max exp(-a lambda v) [s/m].
         The paper gives ``a`` in h/km with ``lambda v`` in km/h: ``a_SI = 3.6 a``.
+    creep_exponent : float
+        n of the rail's effect on the creep stiffness [-]: on a rail of level c,
+        ``K_x`` becomes ``c^n K_x`` (``mu_max`` becomes ``c mu_max``). ``0``: the rail
+        changes the friction limit only; ``1``: the curve scales by c. Default:
+        see :class:`~railslip.adhesion.BristleModel` (docs/reconstruction.md, R6).
     """
 
     mu_max: float = 0.261
     traveling_stiffness: float = 1.0805e5
     decay: float = 0.018
+    creep_exponent: float = CREEP_EXPONENT
 
     kind = BEAM
     dynamic = False
@@ -89,10 +96,13 @@ class BeamModel(AdhesionModel):
         self._check_positive("mu_max", self.mu_max)
         self._check_positive("traveling_stiffness", self.traveling_stiffness)
         self._check_nonnegative("decay", self.decay)
+        check_number("creep_exponent", self.creep_exponent, 0.0, 3.0)
 
     def parameters(self):
-        return np.array([self.mu_max, self.traveling_stiffness, self.decay], dtype=float)
+        return np.array([self.mu_max, self.traveling_stiffness, self.decay,
+                         self.creep_exponent], dtype=float)
 
     def full_sliding_slip(self, normal_force, rail_level=1.0):
         """Slip ratio lambda_s = 3 mu_max N / K_x at which the whole footprint slides [-]."""
-        return 3.0 * self.mu_max * rail_level * normal_force / self.traveling_stiffness
+        stiffness = self.traveling_stiffness * rail_level ** self.creep_exponent
+        return 3.0 * self.mu_max * rail_level * normal_force / stiffness

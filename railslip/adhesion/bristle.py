@@ -17,10 +17,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._numba import kernel
-from .base import AdhesionModel, register
+from ..validation import check_number
+from .base import CREEP_EXPONENT, AdhesionModel, register
 from .dynamic import FIRST_LEVEL_PARAMETER
 
 BRISTLE = 1
+
+
+@kernel
+def bristle_stiffness_factor(p, rail_level):
+    """Creep-stiffness factor c^n of the rail (n = creep exponent, p[6]; R6)."""
+    return rail_level ** p[6] if p[6] != 0.0 else 1.0
 
 
 @kernel
@@ -45,6 +52,13 @@ class BristleModel(AdhesionModel):
     renewal : float
         Rolling-contact renewal kappa [1/m]; ``1 / kappa`` is the relaxation length.
         ``0`` gives the paper's eq. (22) as printed.
+    creep_exponent : float
+        n of the rail's effect on the creep stiffness [-]: on a rail of level c the
+        stiffness sigma0 is ``c^n sigma0`` (the level itself scales the friction
+        limit 1/h). ``0``: the rail changes the friction limit only; ``1``: the
+        whole creep curve scales by c (its shape in slip is kept). Default 1
+        (docs/reconstruction.md, R6: Polach's reduction of the creep slope on
+        contaminated rails).
     """
 
     # defaults: the rig rail at 100 km/h (docs/reconstruction.md R4, derived)
@@ -52,6 +66,7 @@ class BristleModel(AdhesionModel):
     beta: float = 1.98259
     gamma: float = 0.204677
     renewal: float = 100.0
+    creep_exponent: float = CREEP_EXPONENT
 
     kind = BRISTLE
     dynamic = True
@@ -61,14 +76,16 @@ class BristleModel(AdhesionModel):
         self._check_positive("beta", self.beta)
         self._check_nonnegative("gamma", self.gamma)
         self._check_nonnegative("renewal", self.renewal)
+        check_number("creep_exponent", self.creep_exponent, 0.0, 3.0)
 
     def parameters(self):
-        return np.array([self.stiffness, self.renewal, 0.0, 0.0, self.beta, self.gamma],
-                        dtype=float)
+        return np.array([self.stiffness, self.renewal, 0.0, 0.0, self.beta, self.gamma,
+                         self.creep_exponent], dtype=float)
 
     def closed_form_steady_state(self, slip_velocity, wheel_linear_speed, rail_level=1.0):
         """Closed-form steady state of the bristle model [-] (see module docstring)."""
         s = np.asarray(slip_velocity, float)
         h = (self.beta + self.gamma * np.abs(s)) / rail_level
-        den = h * np.abs(s) + self.renewal / self.stiffness * np.abs(wheel_linear_speed)
+        stiffness = self.stiffness * rail_level ** self.creep_exponent
+        den = h * np.abs(s) + self.renewal / stiffness * np.abs(wheel_linear_speed)
         return np.divide(s, den, out=np.zeros_like(s * den), where=den > 0)

@@ -29,22 +29,27 @@ FIRST_LEVEL_PARAMETER = 4
 
 
 @kernel
-def relaxation_rate(p, level, slip_velocity, wheel_linear_speed):
-    """Rate A [1/s] of the linear z-equation at frozen sigma and r w."""
-    return p[STIFFNESS] * abs(slip_velocity) / level + p[RENEWAL] * abs(wheel_linear_speed)
+def relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_factor=1.0):
+    """Rate A [1/s] of the linear z-equation at frozen sigma and r w.
+
+    ``stiffness_factor`` multiplies sigma0 (the rail's creep-stiffness factor
+    ``c^n`` of a model with a creep exponent ``n``; 1 otherwise).
+    """
+    return (stiffness_factor * p[STIFFNESS] * abs(slip_velocity) / level
+            + p[RENEWAL] * abs(wheel_linear_speed))
 
 
 @kernel
-def family_steady(p, level, slip_velocity, wheel_linear_speed):
+def family_steady(p, level, slip_velocity, wheel_linear_speed, stiffness_factor=1.0):
     """Closed-form steady state: mu = sigma0 sigma / A + sigma2 sigma."""
-    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed)
+    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_factor)
     if rate <= 0.0:
         return 0.0
-    return p[STIFFNESS] * slip_velocity / rate + p[VISCOUS] * slip_velocity
+    return stiffness_factor * p[STIFFNESS] * slip_velocity / rate + p[VISCOUS] * slip_velocity
 
 
 @kernel
-def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt):
+def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt, stiffness_factor=1.0):
     """Exact update of z over ``dt`` with frozen inputs.
 
     Returns
@@ -55,7 +60,8 @@ def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt):
         (the latter with the rate A held fixed; used by the plant's implicit
         coupling, where only their order of magnitude matters).
     """
-    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed)
+    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_factor)
+    stiffness = stiffness_factor * p[STIFFNESS]
     x = rate * dt
     if x < 1e-9:
         decay = 1.0 - x
@@ -66,6 +72,6 @@ def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt):
     # z_ss + (z - z_ss) e^{-A dt} written without dividing by A.
     z_new = z * decay + slip_velocity * gain
     dz_dt = slip_velocity - rate * z_new
-    mu = p[STIFFNESS] * z_new + p[DAMPING] * dz_dt + p[VISCOUS] * slip_velocity
-    dmu = p[STIFFNESS] * gain + p[DAMPING] * decay + p[VISCOUS]
+    mu = stiffness * z_new + p[DAMPING] * dz_dt + p[VISCOUS] * slip_velocity
+    dmu = stiffness * gain + p[DAMPING] * decay + p[VISCOUS]
     return z_new, mu, dmu, gain

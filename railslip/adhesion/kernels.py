@@ -7,7 +7,7 @@ import numpy as np
 
 from .._numba import kernel
 from .beam import BEAM, beam_step
-from .bristle import BRISTLE, bristle_level
+from .bristle import BRISTLE, bristle_level, bristle_stiffness_factor
 from .dahl import DAHL, dahl_level
 from .dynamic import family_step, family_steady
 from .lugre import lugre_level
@@ -35,7 +35,8 @@ def adhesion_step(kind, p, z, slip_velocity, wheel_linear_speed, speed, normal_f
         mu, dmu = beam_step(p, slip_velocity, speed, normal_force, rail_level)
         return z, mu, dmu, 0.0
     level = adhesion_level(kind, p, abs(slip_velocity), rail_level)
-    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt)
+    factor = bristle_stiffness_factor(p, rail_level) if kind == BRISTLE else 1.0
+    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt, factor)
 
 
 @kernel
@@ -46,7 +47,20 @@ def adhesion_steady(kind, p, slip_velocity, wheel_linear_speed, speed, normal_fo
         mu, _ = beam_step(p, slip_velocity, speed, normal_force, rail_level)
         return mu
     level = adhesion_level(kind, p, abs(slip_velocity), rail_level)
-    return family_steady(p, level, slip_velocity, wheel_linear_speed)
+    factor = bristle_stiffness_factor(p, rail_level) if kind == BRISTLE else 1.0
+    return family_steady(p, level, slip_velocity, wheel_linear_speed, factor)
+
+
+@kernel
+def adhesion_limit(kind, p, abs_slip_velocity, rail_level):
+    """Friction limit [-]: the largest coefficient the contact can transmit at this slip velocity.
+
+    The sliding friction of the footprint: ``mu_d`` of eq. (7) for the beam, the level
+    ``g(|sigma|)`` for the LuGre family (R14 of docs/reconstruction.md).
+    """
+    if kind == BEAM:
+        return p[0] * rail_level * np.exp(-p[2] * abs_slip_velocity)
+    return adhesion_level(kind, p, abs_slip_velocity, rail_level)
 
 
 @kernel

@@ -44,7 +44,8 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
     While the command is saturated in the direction the error pushes it, the
     integral of (33) is held and the adaptation paused (anti-windup). The
     estimates are projected onto the box ``p[11:15]`` (a standard modification
-    that keeps dV/dt <= 0 when the true parameters lie in the box).
+    that keeps dV/dt <= 0 when the true parameters lie in the box), and adapt only
+    while ``|s| <= p[16]`` (the adaptation window; 0 = always).
     """
     reach_d, reach_k, rho, layer = p[0], p[1], p[2], p[3]
     gain_mass, gain_viscous = p[4], p[5]
@@ -81,6 +82,9 @@ def asmc_step(p, state, adh_kind, adh_p, dt, speed, wheel_speed, acceleration, s
     if (command >= max_torque and error > 0.0) or (command <= 0.0 and error < 0.0):
         return command, s, torque_a  # saturated: hold integral and estimates
     state[INTEGRAL] = integral
+    window = p[16]
+    if window > 0.0 and abs(s) > window:
+        return command, s, torque_a  # outside the adaptation window: estimates held
     th_m = state[THETA_MASS] + dt * gain_mass * s * phi_mass  # (49)
     th_v = state[THETA_VISCOUS] + dt * gain_viscous * s * phi_viscous
     state[THETA_MASS] = min(max(th_m, p[11]), p[12])
@@ -115,6 +119,12 @@ class ASMController(Controller):
         Projection box of the viscous estimate: ``-B_n <= B_p <= viscous_range B_n``.
     integral_limit : float
         Bound on ``|rho integral(e)|`` in (33) [m/s]; 0 = unbounded (anti-windup).
+    adaptation_window : float
+        The estimates adapt only while ``|s| <= adaptation_window`` [m/s], i.e. on
+        the sliding layer, where the equivalent control (36) describes the loop; in
+        the reaching phase ``s`` is set by the actuator's dead time and lag, not by
+        the parameter error (docs/reconstruction.md, R8). 0 = adapt always, the
+        plain law (49).
     """
 
     reaching_d: float = 1.62
@@ -129,13 +139,14 @@ class ASMController(Controller):
     mass_range: tuple = (0.5, 3.0)
     viscous_range: float = 10.0
     integral_limit: float = 0.0
+    adaptation_window: float = 1.0
 
     kind = ASMC
 
     def __post_init__(self):
         super().__post_init__()
         for name in ("reaching_d", "reaching_k", "rho", "boundary_layer", "adaptation_mass",
-                     "adaptation_viscous", "integral_limit"):
+                     "adaptation_viscous", "integral_limit", "adaptation_window"):
             self._check(name, getattr(self, name))
         for name in ("nominal_mass", "nominal_normal_force"):
             if getattr(self, name) is not None:
@@ -161,4 +172,4 @@ class ASMController(Controller):
                          1.0 / (self.mass_range[1] * mass_n) - 1.0 / mass_n,
                          1.0 / (self.mass_range[0] * mass_n) - 1.0 / mass_n,
                          -visc_n, self.viscous_range * max(visc_n, 1e-12),
-                         self.integral_limit], dtype=float)
+                         self.integral_limit, self.adaptation_window], dtype=float)
