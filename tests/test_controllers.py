@@ -114,8 +114,13 @@ def test_unknown_controller_lists_choices():
 
 
 def _mass_step_scenario(**gains):
+    """The nominal plant with the mass stepping from 3517 to 5276 kg at 5 s, the shipped
+    adaptive gains and the adaptation window on the boundary layer."""
     sc = nominal_scenario(mass_ratio=1.0)
     ctrl = sc.controller
+    gains = {"adaptation_mass": paper.ASMC_GAINS["adaptation_mass"],
+             "adaptation_viscous": paper.ASMC_GAINS["adaptation_viscous"],
+             "adaptation_window": ctrl.boundary_layer, **gains}
     ctrl = ASMController(**{**{f: getattr(ctrl, f) for f in ctrl.__dataclass_fields__}, **gains})
     return sc.replace(controller=ctrl, max_time=25.0, stop_speed=20 / 3.6,
                       events=(Event(5.0, mass=5276.0),), normal_force_follows_mass=False)
@@ -123,7 +128,6 @@ def _mass_step_scenario(**gains):
 
 def test_adaptive_mass_estimate_moves_towards_the_true_mass_after_a_step():
     sc = _mass_step_scenario()
-    assert sc.controller.adaptation_window == 1.0
     res = simulate(sc)
     s = res.series
     true_inv = 1.0 / 5276.0
@@ -131,7 +135,7 @@ def test_adaptive_mass_estimate_moves_towards_the_true_mass_after_a_step():
     before = inv[np.searchsorted(s["time_s"], 5.0)]
     after = inv[np.searchsorted(s["time_s"], 15.0)]
     assert abs(after - true_inv) < 0.8 * abs(before - true_inv)
-    assert 3517.0 * 1.1 < s["mass_estimate_kg"][-1] < 5276.0 * 1.1
+    assert s["mass_estimate_kg"][-1] == pytest.approx(5276.0, rel=0.1)
 
 
 def test_mass_estimate_does_not_move_without_adaptation():
