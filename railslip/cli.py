@@ -75,7 +75,7 @@ def reproduce(out_dir, dt, seed, no_plots):
     bristle plant from 100 to 5 km/h with the mass and rail change at 25 s;
     prints the metrics beside the published Table 5 and writes into OUT:
     table5.csv, timeseries_<controller>_<design>.csv (every 10 ms) and
-    fig17..fig21 PNG figures.
+    fig17..fig22 PNG figures.
     """
     _check_dt(dt)
     from .reproduce import findings, relative_difference, run_cases, table5_rows, write_outputs

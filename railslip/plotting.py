@@ -119,3 +119,42 @@ def plot_cases(results, quantity, path=None, cases=None, title=""):
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig
+
+
+def plot_adaptation(results, path=None, title=""):
+    """Fig. 22 (not in the paper): the ASMC's adaptive estimates against time.
+
+    Top: the mass estimate ``1 / (1/M_n + theta_hat_1)`` with the true mass; bottom:
+    the viscous estimate ``B_n + theta_hat_2`` with the true ``B(t)``. ``results``
+    maps ``(controller, design_model)`` to a result; only the ASMC runs are drawn.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    true_drawn = False
+    for case, res in results.items():
+        if case[0] != "asmc":
+            continue
+        s = res.series
+        style = STYLE.get(case, {})
+        t = s["time_s"]
+        if not true_drawn:
+            ax[0].plot(t, s["mass_kg"], "k:", lw=1, label="true mass")
+            ax[1].plot(t, s["viscous_Nms"], "k:", lw=1, label="true B(t)")
+            true_drawn = True
+        b_n = res.scenario.controller.parameters(res.scenario.vehicle,
+                                                 res.scenario.initial_normal_force)[7]
+        label = f"ASMC ({case[1]} design)"
+        ax[0].plot(t, s["mass_estimate_kg"], label=label, lw=1, **style)
+        ax[1].plot(t, b_n + s["theta_viscous"], label=label, lw=1, **style)
+    ax[0].set_ylabel("mass estimate [kg]")
+    ax[1].set_ylabel("viscous estimate [N m s]")
+    ax[1].set_xlabel("time [s]")
+    ax[0].set_title(title)
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    if path:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig

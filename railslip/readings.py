@@ -139,12 +139,16 @@ def dry_level(readings=SHIPPED):
     """The Section 7 dry rail level under ``readings`` (R6, calibrated on PI-beam).
 
     The shipped readings use :data:`railslip.paper.SECTION7_DRY_LEVEL` (re-derived by
-    tests/test_paper.py); any other reading is calibrated the same way, once per
-    process, so that each reading is compared at its own best single calibration.
+    tests/test_paper.py); a reading that changes the PI-beam case (creep exponent, PI
+    units) is calibrated the same way, once per process, so that each reading is
+    compared at its own best single calibration.
     """
-    if readings == SHIPPED:
+    # only the readings that reach the PI-beam case (the rail and the PI units) move it
+    anchor = SHIPPED.replace(creep_exponent=readings.creep_exponent,
+                             pi_units=readings.pi_units)
+    if anchor == SHIPPED:
         return paper.SECTION7_DRY_LEVEL
-    return _calibrated(readings)
+    return _calibrated(anchor)
 
 
 @lru_cache(maxsize=32)

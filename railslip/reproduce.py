@@ -81,13 +81,14 @@ def write_outputs(results, out_dir, plots=True):
 
 
 def write_figures(results, out_dir):
-    """Figs. 17-21 as PNG files; returns their names."""
-    from .plotting import plot_adhesion_curves, plot_cases
+    """Figs. 17-21 (and Fig. 22, the ASMC's adaptive estimates) as PNG files; returns their names."""
+    from .plotting import plot_adaptation, plot_adhesion_curves, plot_cases
 
     sc = next(iter(results.values())).scenario
     speed = sc.initial_speed
     plant = sc.adhesion
-    beam = paper.design_model("beam")
+    beam = sc.controller.design_model if sc.controller.design_model.name == "beam" \
+        else paper.design_model("beam")
     levels = sc.rail_levels
     curves = [("bristle model (dry)", plant, levels["dry"], dict(color="tab:red")),
               ("bristle model (wet)", plant, levels["wet"], dict(color="tab:red", ls=":")),
@@ -104,8 +105,10 @@ def write_figures(results, out_dir):
                title="Fig. 20: applied brake torque")
     plot_cases(results, "slip", os.path.join(out_dir, "fig21_slip_ratio.png"),
                title="Fig. 21: slip ratio (dotted: reference)")
+    plot_adaptation(results, os.path.join(out_dir, "fig22_adaptation.png"),
+                    title="Fig. 22 (not in the paper): ASMC adaptive estimates, eqs. (44)-(49)")
     return ["fig17_adhesion_curves.png", "fig18_speeds_pi.png", "fig19_speeds_asmc.png",
-            "fig20_brake_torque.png", "fig21_slip_ratio.png"]
+            "fig20_brake_torque.png", "fig21_slip_ratio.png", "fig22_adaptation.png"]
 
 
 def relative_difference(value, published):

@@ -7,7 +7,8 @@ TIMESERIES_COLUMNS = ("time_s", "speed_kmh", "wheel_speed_kmh", "slip_ratio", "s
                       "brake_torque_Nm", "brake_command_Nm", "adhesion_force_N",
                       "adhesion_coefficient", "mass_kg", "normal_force_N", "rail_level",
                       "distance_m", "running_resistance_N", "disturbance_torque_Nm",
-                      "random_force_N", "sliding_variable", "adhesion_torque_estimate_Nm")
+                      "random_force_N", "sliding_variable", "adhesion_torque_estimate_Nm",
+                      "theta_mass", "theta_viscous", "mass_estimate_kg")
 """Columns of the CSV time series written by :meth:`SimulationResult.to_csv`."""
 
 _MESSAGES = {STATUS_OK: "stopped at the stop speed",
