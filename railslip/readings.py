@@ -58,6 +58,11 @@ SHIPPED = Readings()
 
 ALTERNATIVES = (
     ("limit-only rail scaling (n = 0)", dict(creep_exponent=0.0)),
+    ("creep exponent 0.7 (low end of the band that keeps the peaks in 0.1-0.4)",
+     dict(creep_exponent=0.7)),
+    ("creep exponent 1.4 (high end of that band)", dict(creep_exponent=1.4)),
+    ("creep exponent 2 (Polach's dry/wet pair extrapolated; printed D, rho: the design "
+     "rule has no solution)", dict(creep_exponent=2.0, asmc_bristle_gains="printed")),
     ("torque-unit PI gains", dict(pi_units="torque")),
     ("printed (beam) D, rho for the bristle design", dict(asmc_bristle_gains="printed")),
     ("adaptation as before (plain law 49)", dict(adaptation="plain")),
