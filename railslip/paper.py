@@ -82,12 +82,17 @@ SECTION7_WET_RATIO = 0.5                # derived, R6: wet peak = 1/2 dry peak o
 SECTION7_RANDOM_FORCE_STD = 200.0       # reconstructed, R7 [N]
 SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
 
-PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}   # paper, Table 4 (SI, R8)
-ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)  # paper, Table 4 (units garbled; read as 1/s)
-ASMC_GAINS = dict(**ASMC_PRINTED,                                # paper, Table 4 (SI, R8)
+# numbers: paper, Table 4 ("N-h", "N"); unit reading: reconstructed, R8 (a force at the
+# tread, T_b = r F: railslip.readings.pi_gains)
+PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}
+# numbers: paper, Table 4, beam design ("h^-1"); unit reading 1/s: reconstructed, R8. The
+# bristle design's are lost: derived by a design rule (railslip.readings.asmc_bristle_gains)
+ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)
+ASMC_GAINS = dict(**ASMC_PRINTED,
                   reaching_k=0.3, boundary_layer=1.0,            # reconstructed, R8
                   adaptation_mass=1e-7, adaptation_viscous=0.2,  # reconstructed, R8
-                  integral_limit=0.0)                            # paper: no anti-windup
+                  integral_limit=0.0,                            # paper: no anti-windup
+                  adaptation_window=1.0)                         # reconstructed, R8 (= phi_b)
 
 
 def design_model(name, creep_exponent=None):

@@ -19,7 +19,8 @@ docs/reproduction.md:
     (:func:`asmc_bristle_gains`); ``"printed"`` copies the beam design's (R8).
 ``adaptation``
     ``"window"`` (shipped): the estimates adapt only while ``|s| <= phi_b`` (the
-    sliding layer); ``"plain"``: the law (49) everywhere, as before (R8).
+    sliding layer); ``"plain"``: the law (49) everywhere, as before; ``"off"``: no
+    adaptation (R8).
 """
 from dataclasses import dataclass, replace
 from functools import lru_cache
