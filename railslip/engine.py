@@ -7,7 +7,8 @@ A fixed-step sampled loop. At each sample ``t_k = k dt``:
 3. the controller returns a torque command; the actuator delays, lags and clips it;
 4. the adhesion model and the quarter model advance over ``[t_k, t_k + dt]``
    (:func:`railslip.plant.plant_step`), with the random adhesion force held at its
-   own fixed rate, independent of ``dt``;
+   own fixed rate, independent of ``dt``, and bounded by the contact's state
+   (:func:`railslip.plant.bounded_random_force`; docs/reconstruction.md R14);
 5. metrics accumulate; the state is recorded every ``record_every`` samples.
 
 The run stops when the vehicle speed falls to the stop speed (the crossing is
@@ -159,8 +160,9 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
                                                 normal, level, dt)
         f_rand = bounded_random_force(f_rand, normal * mu_star, normal * adhesion_limit(
             adh_kind, adh_p, abs(sigma), level))
-        v_new, w_new, dsig, f_adh, f_rand = plant_step(v, w, mass, inertia, radius, viscous, normal,
-                                               mu_star, dmu, f_rand, f_res, torque, t_dist, dt)
+        v_new, w_new, dsig, f_adh, f_rand = plant_step(
+            v, w, mass, inertia, radius, viscous, normal, mu_star, dmu, f_rand, f_res, torque,
+            t_dist, dt)
         z = z_new + dz * dsig
         lam = slip_ratio(v, wheel_linear)
 

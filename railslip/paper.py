@@ -78,7 +78,7 @@ SECTION7_STOP_SPEED = kmh_to_ms(5.0)    # paper
 SECTION7_SWITCH_TIME = 25.0             # paper [s]
 SECTION7_MASS = (3517.0, 5276.0)        # paper [kg]
 SECTION7_DRY_LEVEL = 0.2939              # calibrated, R6: PI-beam distance and time
-SECTION7_WET_RATIO = 0.5                # derived, R6: wet peak = 1/2 dry peak of the plant (n = 1: exact)
+SECTION7_WET_RATIO = 0.5                # derived, R6: wet peak = 1/2 dry peak (exact for n = 1)
 SECTION7_RANDOM_FORCE_STD = 200.0       # reconstructed, R7 [N]
 SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
 

@@ -81,7 +81,7 @@ def write_outputs(results, out_dir, plots=True):
 
 
 def write_figures(results, out_dir):
-    """Figs. 17-21 (and Fig. 22, the ASMC's adaptive estimates) as PNG files; returns their names."""
+    """Figs. 17-21 and Fig. 22 (the ASMC adaptive estimates) as PNG files; returns their names."""
     from .plotting import plot_adaptation, plot_adhesion_curves, plot_cases
 
     sc = next(iter(results.values())).scenario
