@@ -158,8 +158,9 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         sigma = v - wheel_linear
         z_new, mu_star, dmu, dz = adhesion_step(adh_kind, adh_p, z, sigma, wheel_linear, v,
                                                 normal, level, dt)
-        f_rand = bounded_random_force(f_rand, normal * mu_star, normal * adhesion_limit(
-            adh_kind, adh_p, abs(sigma), level))
+        if f_rand != 0.0:
+            f_rand = bounded_random_force(f_rand, normal * mu_star, normal * adhesion_limit(
+                adh_kind, adh_p, abs(sigma), level))
         v_new, w_new, dsig, f_adh, f_rand = plant_step(
             v, w, mass, inertia, radius, viscous, normal, mu_star, dmu, f_rand, f_res, torque,
             t_dist, dt)

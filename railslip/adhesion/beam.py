@@ -32,7 +32,8 @@ def beam_mu_and_slope(p, slip_ratio, speed, normal_force, rail_level):
     rail level c scales the friction limit ``mu_max`` and the stiffness by ``c^n`` (R6).
     """
     mu_max = p[0] * rail_level
-    stiffness = p[1] * (rail_level ** p[3] if p[3] != 0.0 else 1.0)
+    n = p[3]
+    stiffness = p[1] * (rail_level if n == 1.0 else (rail_level ** n if n != 0.0 else 1.0))
     decay = p[2]
     sign = 1.0 if slip_ratio >= 0.0 else -1.0
     lam = abs(slip_ratio)

@@ -27,7 +27,10 @@ BRISTLE = 1
 @kernel
 def bristle_stiffness_factor(p, rail_level):
     """Creep-stiffness factor c^n of the rail (n = creep exponent, p[6]; R6)."""
-    return rail_level ** p[6] if p[6] != 0.0 else 1.0
+    n = p[6]
+    if n == 1.0:
+        return rail_level
+    return rail_level ** n if n != 0.0 else 1.0
 
 
 @kernel
