@@ -43,6 +43,12 @@ def burckhardt_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force,
     return mu
 
 
+@kernel
+def burckhardt_limit(p, abs_slip_velocity, rail_level):
+    """Friction limit: the most the curve transmits, c c1 (bounds the random force)."""
+    return p[0] * rail_level
+
+
 @railslip.register_adhesion_model("burckhardt")
 @dataclass(frozen=True)
 class BurckhardtModel(railslip.AdhesionModel):
@@ -56,6 +62,7 @@ class BurckhardtModel(railslip.AdhesionModel):
     state_names = ()
     step = burckhardt_step
     steady = burckhardt_steady
+    limit = burckhardt_limit
     fit = FitSpec(free=("c1", "c2", "c3"), lower=(0.01, 1.0, 0.0), upper=(2.0, 500.0, 2.0))
 
     def __post_init__(self):

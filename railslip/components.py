@@ -12,7 +12,8 @@ declared by the class     used by
 ``kind``                  the compiled dispatch (unique integer code >= 0)
 ``step``                  the compiled loop: one numba kernel with the type's
                           signature (:data:`ADHESION_STEP_ARGS`,
-                          :data:`CONTROLLER_STEP_ARGS`)
+                          :data:`CONTROLLER_STEP_ARGS`); adhesion models also
+                          ``steady`` and ``limit``
 ``parameter_names``       the packed parameter layout (:meth:`parameters`)
 ``state_names``           the recorder: the component's state slots are stored
                           under these channel names
@@ -48,6 +49,11 @@ ADHESION_STEADY_ARGS = ("p", "slip_velocity", "wheel_linear_speed", "speed", "no
                         "rail_level")
 """Arguments of an adhesion model's compiled ``steady``: the steady-state mu [-]
 at constant slip velocity and wheel speed."""
+
+ADHESION_LIMIT_ARGS = ("p", "abs_slip_velocity", "rail_level")
+"""Arguments of an adhesion model's compiled ``limit``: the friction limit [-], the
+largest coefficient the contact transmits at that slip velocity (the sliding
+friction); the engine bounds the random adhesion force with it."""
 
 CONTROLLER_STEP_ARGS = ("p", "state", "design_mu", "dt", "speed", "wheel_speed", "acceleration",
                         "slip_ref", "rail_level", "radius", "max_torque")
@@ -190,7 +196,8 @@ class Registry:
 
 
 ADHESION_MODELS = Registry("adhesion model", {"step": ADHESION_STEP_ARGS,
-                                              "steady": ADHESION_STEADY_ARGS},
+                                              "steady": ADHESION_STEADY_ARGS,
+                                              "limit": ADHESION_LIMIT_ARGS},
                            ADHESION_STATE_SLOTS)
 """Registry of adhesion models."""
 

@@ -25,8 +25,8 @@ import threading
 
 from . import engine as _engine_module
 from ._numba import source_digest
-from .components import ADHESION_MODELS, ADHESION_STEADY_ARGS, ADHESION_STEP_ARGS, \
-    CONTROLLER_STEP_ARGS, CONTROLLERS, registry_digest
+from .components import ADHESION_LIMIT_ARGS, ADHESION_MODELS, ADHESION_STEADY_ARGS, \
+    ADHESION_STEP_ARGS, CONTROLLER_STEP_ARGS, CONTROLLERS, registry_digest
 
 _LOCK = threading.RLock()
 _COMPILED = {}
@@ -51,12 +51,14 @@ def generate(template=None):
     (default :mod:`railslip.engine`)."""
     template = template or _engine_module
     bindings = {}
-    adh_step, adh_steady, ctrl_step = [], [], []
+    adh_step, adh_steady, adh_limit, ctrl_step = [], [], [], []
     for cls in ADHESION_MODELS.classes():
         a, b = f"_adhesion_step_{cls.kind}", f"_adhesion_steady_{cls.kind}"
-        bindings[a], bindings[b] = cls.step, cls.steady
+        c = f"_adhesion_limit_{cls.kind}"
+        bindings[a], bindings[b], bindings[c] = cls.step, cls.steady, cls.limit
         adh_step.append((cls.kind, a))
         adh_steady.append((cls.kind, b))
+        adh_limit.append((cls.kind, c))
     for cls in CONTROLLERS.classes():
         c = f"_controller_step_{cls.kind}"
         bindings[c] = cls.step
@@ -72,6 +74,8 @@ def generate(template=None):
         _dispatcher("adhesion_step", ADHESION_STEP_ARGS, 4, adh_step),
         "",
         _dispatcher("adhesion_steady", ADHESION_STEADY_ARGS, 1, adh_steady),
+        "",
+        _dispatcher("adhesion_limit", ADHESION_LIMIT_ARGS, 1, adh_limit),
         "",
         _dispatcher("controller_step", CONTROLLER_STEP_ARGS, 3, ctrl_step),
         "",

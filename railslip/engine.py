@@ -8,7 +8,8 @@ A fixed-step sampled loop. At each sample ``t_k = k dt``:
    controller returns a torque command; the actuator delays, lags and clips it;
 4. the adhesion model and the quarter model advance over ``[t_k, t_k + dt]``
    (:func:`railslip.plant.plant_step`), with the random adhesion force held at its
-   own fixed rate, independent of ``dt``;
+   own fixed rate, independent of ``dt``, and bounded by the contact's state
+   (:func:`railslip.plant.bounded_random_force`; docs/reconstruction.md R14);
 5. metrics accumulate; the state is recorded every ``record_every`` samples: the
    channels of :data:`railslip.layouts.CHANNELS`, then the adhesion model's and
    the controller's state slots (stored under the components' own names).
@@ -18,9 +19,9 @@ interpolated within the step) or at ``max_time``.
 
 How this module is compiled
 ---------------------------
-The functions here are plain Python. They call three dispatchers over the
-registered components, ``adhesion_step``, ``adhesion_steady`` and
-``controller_step``, which :mod:`railslip.dispatch` generates from the
+The functions here are plain Python. They call dispatchers over the
+registered components, ``adhesion_step``, ``adhesion_steady``, ``adhesion_limit``
+and ``controller_step``, which :mod:`railslip.dispatch` generates from the
 registries: it writes this module's source followed by the generated
 dispatchers into one file named after the registries' digest, compiles the
 functions listed in :data:`KERNELS` and :data:`PARALLEL_KERNELS` there with
@@ -37,11 +38,12 @@ from railslip.layouts import ACTUATOR, CHANNELS, CONTROLLER_STATE_SLOTS, METRICS
     RUN, SCHEDULE, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 from railslip.measurement import acceleration_filter
 from railslip.observer import observer_step
-from railslip.plant import disturbance_torque, plant_step, viscous_coefficient
+from railslip.plant import bounded_random_force, disturbance_torque, plant_step, \
+    viscous_coefficient
 from railslip.slip import slip_ratio
 
 # The generated dispatchers (see the module docstring); None until compiled.
-adhesion_step = adhesion_steady = controller_step = None
+adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
 KERNELS = ("_segment", "run_kernel", "_one", "batch_serial", "steady_array")
 """Functions compiled as single-threaded kernels."""
@@ -213,15 +215,20 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
 
         # 4. adhesion and plant
         j = int(t / noise_dt + 1e-9)
-        f_rand = noise[j] if j < noise.size else 0.0
+        # the random force scales with the normal force (its std is given at t = 0)
+        f_rand = noise[j] * normal / schedule[0, S_NORMAL] if j < noise.size else 0.0
         f_res = plant_p[P_RESIST] * v * v
         wheel_linear = radius * w
         sigma = v - wheel_linear
         z_t = z
         z_new, mu_star, dmu, dz = adhesion_step(adh_kind, adh_p, z, sigma, wheel_linear, v,
                                                 normal, level, dt)
-        v_new, w_new, dsig, f_adh = plant_step(v, w, mass, inertia, radius, viscous, normal,
-                                               mu_star, dmu, f_rand, f_res, torque, t_dist, dt)
+        if f_rand != 0.0:
+            f_rand = bounded_random_force(f_rand, normal * mu_star, normal * adhesion_limit(
+                adh_kind, adh_p, abs(sigma), level))
+        v_new, w_new, dsig, f_adh, f_rand = plant_step(
+            v, w, mass, inertia, radius, viscous, normal, mu_star, dmu, f_rand, f_res, torque,
+            t_dist, dt)
         z = z_new + dz * dsig
         lam = slip_ratio(v, wheel_linear)
 

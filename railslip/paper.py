@@ -31,12 +31,20 @@ BEAM_DECAY_H_PER_KM = 0.005     # reconstructed, R3: a of eq. (7) [h/km]
 BRISTLE_RENEWAL = 100.0         # reconstructed, R4: relaxation length 10 mm [1/m]
 
 
-def rig_beam(v0_kmh=100.0):
-    """Beam model of the rig rail at initial braking speed ``v0_kmh`` (R3)."""
+def _creep(creep_exponent):
+    return {} if creep_exponent is None else {"creep_exponent": float(creep_exponent)}
+
+
+def rig_beam(v0_kmh=100.0, creep_exponent=None):
+    """Beam model of the rig rail at initial braking speed ``v0_kmh`` (R3).
+
+    ``creep_exponent``: n of the rail's effect on the creep stiffness (R6); default the
+    model's.
+    """
     from .adhesion import BeamModel
 
     return BeamModel(mu_max=MU_MAX[float(v0_kmh)], traveling_stiffness=TRAVELING_STIFFNESS,
-                     decay=BEAM_DECAY_H_PER_KM * 3.6)
+                     decay=BEAM_DECAY_H_PER_KM * 3.6, **_creep(creep_exponent))
 
 
 # derived, R4: least-squares fit of the bristle steady curve (kappa fixed) to
@@ -55,18 +63,18 @@ BRISTLE_FITS = {
 }
 
 
-def rig_bristle(v0_kmh=100.0):
+def rig_bristle(v0_kmh=100.0, creep_exponent=None):
     """Bristle model of the rig rail at initial braking speed ``v0_kmh`` (derived, R4)."""
     from .adhesion import BristleModel
 
-    return BristleModel(**BRISTLE_FITS[float(v0_kmh)])
+    return BristleModel(**BRISTLE_FITS[float(v0_kmh)], **_creep(creep_exponent))
 
 
-def rig_bristle_100():
+def rig_bristle_100(creep_exponent=None):
     """Bristle model of the rig rail at 100 km/h, fitted to :func:`rig_beam` (R4)."""
     from .adhesion import BristleModel
 
-    return BristleModel(**BRISTLE_100)
+    return BristleModel(**BRISTLE_100, **_creep(creep_exponent))
 
 
 # ----------------------------------------------------------- Section 7
@@ -74,23 +82,28 @@ SECTION7_SPEED = kmh_to_ms(100.0)       # paper
 SECTION7_STOP_SPEED = kmh_to_ms(5.0)    # paper
 SECTION7_SWITCH_TIME = 25.0             # paper [s]
 SECTION7_MASS = (3517.0, 5276.0)        # paper [kg]
-SECTION7_DRY_LEVEL = 0.2968              # calibrated, R6: PI-beam distance and time
-SECTION7_WET_RATIO = 0.4355             # derived, R6: wet peak = 1/2 dry peak of the plant
+SECTION7_DRY_LEVEL = 0.2939              # calibrated, R6: PI-beam distance and time
+SECTION7_WET_RATIO = 0.5                # derived, R6: wet peak = 1/2 dry peak (exact for n = 1)
 SECTION7_RANDOM_FORCE_STD = 200.0       # reconstructed, R7 [N]
 SECTION7_RANDOM_FORCE_INTERVAL = 0.01   # reconstructed, R7 [s] (100 Hz hold)
 
-PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}   # paper, Table 4 (SI, R8)
-ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)  # paper, Table 4 (units garbled; read as 1/s)
-ASMC_GAINS = dict(**ASMC_PRINTED,                                # paper, Table 4 (SI, R8)
+# numbers: paper, Table 4 ("N-h", "N"); unit reading: reconstructed, R8 (a force at the
+# tread, T_b = r F: railslip.readings.pi_gains)
+PI_GAINS = {"beam": (400.0, 54.0), "bristle": (650.0, 27.0)}
+# numbers: paper, Table 4, beam design ("h^-1"); unit reading 1/s: reconstructed, R8. The
+# bristle design's are lost: derived by a design rule (railslip.readings.asmc_bristle_gains)
+ASMC_PRINTED = dict(reaching_d=1.62, rho=1.65)
+ASMC_GAINS = dict(**ASMC_PRINTED,
                   reaching_k=0.3, boundary_layer=1.0,            # reconstructed, R8
                   adaptation_mass=1e-7, adaptation_viscous=0.2,  # reconstructed, R8
-                  integral_limit=0.0)                            # paper: no anti-windup
+                  integral_limit=0.0,                            # paper: no anti-windup
+                  adaptation_window=1.0)                         # reconstructed, R8 (= phi_b)
 
 
-def design_model(name):
+def design_model(name, creep_exponent=None):
     """The controller's design model: ``"beam"`` or ``"bristle"`` (rig rail, 100 km/h)."""
     if name == "beam":
-        return rig_beam(100.0)
+        return rig_beam(100.0, creep_exponent)
     if name == "bristle":
-        return rig_bristle_100()
+        return rig_bristle_100(creep_exponent)
     raise ValueError(f"design_model must be 'beam' or 'bristle', got {name!r}")

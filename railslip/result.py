@@ -1,7 +1,8 @@
 """Simulation results as objects with labelled series (like python-control's TimeResponseData)."""
 from dataclasses import dataclass, field
 
-from .layouts import ADHESION_STATE_SLOTS, CHANNELS, METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from .layouts import ADHESION_STATE_SLOTS, CHANNELS, METRICS, STATUS_NONFINITE, STATUS_OK, \
+    STATUS_TIMEOUT
 
 TIMESERIES_COLUMNS = ("time_s", "speed_kmh", "wheel_speed_kmh", "slip_ratio", "slip_ratio_ref",
                       "brake_torque_Nm", "brake_command_Nm", "adhesion_force_N",
@@ -97,9 +98,12 @@ class SimulationResult:
         return df.set_index("time_s", drop=False)
 
     def to_csv(self, path):
-        """Write the time series with the columns of :data:`TIMESERIES_COLUMNS`."""
+        """Write the time series: the columns of :data:`TIMESERIES_COLUMNS`, then the
+        components' own state channels (e.g. the ASMC's ``theta_mass``, ``theta_viscous``,
+        ``mass_estimate_kg``)."""
         df = self.to_pandas()
-        df.loc[:, list(TIMESERIES_COLUMNS)].to_csv(path, index=False, float_format="%.6g")
+        cols = list(TIMESERIES_COLUMNS) + list(component_channels(self.scenario))
+        df.loc[:, cols].to_csv(path, index=False, float_format="%.6g")
 
     SAVED_METRICS = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s",
                      "brake_work_J", "slip_mae", "peak_slip_ratio", "wheel_lock_events",

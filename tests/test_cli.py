@@ -43,7 +43,10 @@ def test_reproduce_writes_timeseries_every_10_ms(reproduced):
     for c in ("pi", "asmc"):
         for d in ("beam", "bristle"):
             df = pd.read_csv(out / f"timeseries_{c}_{d}.csv")
-            assert list(df.columns) == list(TIMESERIES_COLUMNS)
+            # the common columns, then the components' own state channels
+            assert list(df.columns)[:len(TIMESERIES_COLUMNS)] == list(TIMESERIES_COLUMNS)
+            assert "bristle_deflection_m" in df.columns  # the plant's bristle model
+            assert ("theta_mass" in df.columns) == (c == "asmc")
             assert set(REQUIRED_TS) <= set(df.columns)
             step = df.time_s.diff().dropna()
             assert step.max() <= 0.01 + 1e-9

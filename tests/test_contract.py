@@ -118,6 +118,7 @@ def _toy_model_class(**attrs):
         parameter_names = ("a",)
         step = base.step
         steady = base.steady
+        limit = base.limit
 
     for k, v in attrs.items():
         setattr(Toy, k, v)

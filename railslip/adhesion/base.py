@@ -3,13 +3,14 @@
 Every model gives the adhesion coefficient ``mu`` for a slip velocity
 ``sigma = v - r w`` [m/s], a wheel circumferential speed ``r w`` [m/s], a vehicle
 speed ``v`` [m/s], a normal force ``N`` [N] and a rail level ``c`` [-] (1 on the
-reference rail; the rail condition scales the friction limit, never the elastic
-creep stiffness).
+reference rail; the rail condition scales the friction limit, and for the beam and
+bristle models the creep stiffness by ``c^n``, n = ``creep_exponent``).
 
 Adding a model (one file, see docs/extending.md)
 ------------------------------------------------
-Write its compiled ``step`` and ``steady`` kernels (signatures
-:data:`railslip.components.ADHESION_STEP_ARGS` and ``ADHESION_STEADY_ARGS``) and
+Write its compiled ``step``, ``steady`` and ``limit`` kernels (signatures
+:data:`railslip.components.ADHESION_STEP_ARGS`, ``ADHESION_STEADY_ARGS`` and
+``ADHESION_LIMIT_ARGS``) and
 a frozen dataclass subclassing :class:`AdhesionModel` that declares
 ``parameter_names`` (the packed layout, by name), ``state_names`` (its internal
 state, recorded under that name), ``step``, ``steady`` and, for identification,
@@ -24,6 +25,10 @@ import numpy as np
 
 from ..components import ADHESION_MODELS, ComponentError
 from ..validation import check_number
+
+CREEP_EXPONENT = 1.0
+"""Default creep exponent n of the beam and bristle models: on a rail of level c the
+creep stiffness is c^n times the reference rail's (docs/reconstruction.md, R6)."""
 
 
 def register(name, kind=None):
@@ -82,8 +87,9 @@ class AdhesionModel(ABC):
         values (by default the fields of the same names);
     ``state_names``
         its internal state (at most one slot), recorded under that name;
-    ``step``, ``steady``
-        its compiled kernels;
+    ``step``, ``steady``, ``limit``
+        its compiled kernels (``limit``: the largest coefficient the contact can
+        transmit at a slip velocity, which bounds the random adhesion force);
     ``fit``
         a :class:`FitSpec` for ``railslip identify`` (``None``: not identifiable),
         with :meth:`fit_starts` giving the optimiser's initial guesses.
@@ -98,6 +104,7 @@ class AdhesionModel(ABC):
     mu_max_parameter = None
     step = None
     steady = None
+    limit = None
 
     def parameter_values(self):
         """Values of the packed layout's slots, by name (default: the fields of the same

@@ -18,7 +18,8 @@ import numpy as np
 
 from .._numba import kernel
 from .. import paper
-from .base import AdhesionModel, FitSpec, register
+from ..validation import check_number
+from .base import CREEP_EXPONENT, AdhesionModel, FitSpec, register
 from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
 
 BRISTLE = 1
@@ -31,17 +32,34 @@ def bristle_level(p, abs_slip_velocity, rail_level):
 
 
 @kernel
+def bristle_stiffness_factor(p, rail_level):
+    """Creep-stiffness factor c^n of the rail (n = creep exponent, p[6]; R6)."""
+    n = p[6]
+    if n == 1.0:
+        return rail_level
+    return rail_level ** n if n != 0.0 else 1.0
+
+
+@kernel
+def bristle_limit(p, abs_slip_velocity, rail_level):
+    """Friction limit: the level g = 1 / h(sigma) of eq. (24) (R14)."""
+    return bristle_level(p, abs_slip_velocity, rail_level)
+
+
+@kernel
 def bristle_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Exact z-update of eq. (22) over ``dt`` (see :func:`.dynamic.family_step`)."""
     level = bristle_level(p, abs(slip_velocity), rail_level)
-    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt)
+    factor = bristle_stiffness_factor(p, rail_level)
+    return family_step(p, level, z, slip_velocity, wheel_linear_speed, dt, factor)
 
 
 @kernel
 def bristle_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
     """Closed-form steady state of eq. (22)."""
     level = bristle_level(p, abs(slip_velocity), rail_level)
-    return family_steady(p, level, slip_velocity, wheel_linear_speed)
+    factor = bristle_stiffness_factor(p, rail_level)
+    return family_steady(p, level, slip_velocity, wheel_linear_speed, factor)
 
 
 @register("bristle", kind=BRISTLE)
@@ -60,6 +78,13 @@ class BristleModel(AdhesionModel):
     renewal : float
         Rolling-contact renewal kappa [1/m]; ``1 / kappa`` is the relaxation length.
         ``0`` gives the paper's eq. (22) as printed.
+    creep_exponent : float
+        n of the rail's effect on the creep stiffness [-]: on a rail of level c the
+        stiffness sigma0 is ``c^n sigma0`` (the level itself scales the friction
+        limit 1/h). ``0``: the rail changes the friction limit only; ``1``: the
+        whole creep curve scales by c (its shape in slip is kept). Default 1
+        (docs/reconstruction.md, R6: Polach's reduction of the creep slope on
+        contaminated rails).
     """
 
     # defaults: the rig rail at 100 km/h (docs/reconstruction.md R4, derived)
@@ -67,12 +92,14 @@ class BristleModel(AdhesionModel):
     beta: float = 1.98259
     gamma: float = 0.204677
     renewal: float = 100.0
+    creep_exponent: float = CREEP_EXPONENT
 
     dynamic = True
-    parameter_names = FAMILY_PARAMETERS + ("beta", "gamma")
+    parameter_names = FAMILY_PARAMETERS + ("beta", "gamma", "creep_exponent")
     state_names = ("bristle_deflection_m",)
     step = bristle_step
     steady = bristle_steady
+    limit = bristle_limit
     fit = FitSpec(("stiffness", "beta", "gamma"), (1.0, 0.1, 0.0), (1e6, 100.0, 50.0),
                   {"renewal": paper.BRISTLE_RENEWAL})
 
@@ -81,6 +108,7 @@ class BristleModel(AdhesionModel):
         self._check_positive("beta", self.beta)
         self._check_nonnegative("gamma", self.gamma)
         self._check_nonnegative("renewal", self.renewal)
+        check_number("creep_exponent", self.creep_exponent, 0.0, 3.0)
 
     def parameter_values(self):
         return {**super().parameter_values(), "damping": 0.0, "viscous": 0.0}
@@ -95,5 +123,6 @@ class BristleModel(AdhesionModel):
         """Closed-form steady state of the bristle model [-] (see module docstring)."""
         s = np.asarray(slip_velocity, float)
         h = (self.beta + self.gamma * np.abs(s)) / rail_level
-        den = h * np.abs(s) + self.renewal / self.stiffness * np.abs(wheel_linear_speed)
+        stiffness = self.stiffness * rail_level ** self.creep_exponent
+        den = h * np.abs(s) + self.renewal / stiffness * np.abs(wheel_linear_speed)
         return np.divide(s, den, out=np.zeros_like(s * den), where=den > 0)

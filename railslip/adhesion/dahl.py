@@ -24,6 +24,12 @@ def dahl_level(p, abs_slip_velocity, rail_level):
 
 
 @kernel
+def dahl_limit(p, abs_slip_velocity, rail_level):
+    """Friction limit: the level g(|sigma|) (R14)."""
+    return dahl_level(p, abs_slip_velocity, rail_level)
+
+
+@kernel
 def dahl_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Exact z-update of eq. (11) over ``dt``."""
     level = dahl_level(p, abs(slip_velocity), rail_level)
@@ -62,6 +68,7 @@ class DahlModel(AdhesionModel):
     state_names = ("bristle_deflection_m",)
     step = dahl_step
     steady = dahl_steady
+    limit = dahl_limit
     fit = FitSpec(("stiffness", "coulomb"), (1.0, 0.01), (1e6, 2.0),
                   {"renewal": paper.BRISTLE_RENEWAL})
 

@@ -3,10 +3,10 @@
 The dispatchers are generated from the registry by :mod:`railslip.dispatch`;
 ``from railslip.adhesion.kernels import adhesion_step`` gives the one compiled
 for the models registered at that moment (``adhesion_step``,
-``adhesion_steady``, ``steady_array``).
+``adhesion_steady``, ``adhesion_limit``, ``steady_array``).
 """
 
-_NAMES = ("adhesion_step", "adhesion_steady", "steady_array")
+_NAMES = ("adhesion_step", "adhesion_steady", "adhesion_limit", "steady_array")
 
 
 def __getattr__(name):

@@ -29,6 +29,12 @@ def lugre_level(p, abs_slip_velocity, rail_level):
 
 
 @kernel
+def lugre_limit(p, abs_slip_velocity, rail_level):
+    """Friction limit: the level g(|sigma|) (R14)."""
+    return lugre_level(p, abs_slip_velocity, rail_level)
+
+
+@kernel
 def lugre_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Exact z-update of eqs. (13)/(16) over ``dt``."""
     level = lugre_level(p, abs(slip_velocity), rail_level)
@@ -81,6 +87,7 @@ class LuGreModel(AdhesionModel):
     state_names = ("bristle_deflection_m",)
     step = lugre_step
     steady = lugre_steady
+    limit = lugre_limit
     fit = FitSpec(("stiffness", "coulomb", "static", "stribeck_velocity"),
                   (1.0, 0.005, 0.01, 0.01), (1e6, 2.0, 2.0, 100.0),
                   {"renewal": paper.BRISTLE_RENEWAL, "stribeck_exponent": 0.5,

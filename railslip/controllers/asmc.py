@@ -33,7 +33,7 @@ from .base import Controller, register
 ASMC = 1
 
 # layout of the state array (the names are ASMController.state_names)
-INTEGRAL, THETA_MASS, THETA_VISCOUS = 0, 1, 2
+INTEGRAL, THETA_MASS, THETA_VISCOUS, MASS_ESTIMATE = 0, 1, 2, 3
 
 
 @kernel
@@ -44,7 +44,9 @@ def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_re
     While the command is saturated in the direction the error pushes it, the
     integral of (33) is held and the adaptation paused (anti-windup). The
     estimates are projected onto the box ``p[11:15]`` (a standard modification
-    that keeps dV/dt <= 0 when the true parameters lie in the box).
+    that keeps dV/dt <= 0 when the true parameters lie in the box), and adapt only
+    while ``|s| <= p[16]`` (the adaptation window; 0 = always). ``state[MASS_ESTIMATE]``
+    is the mass estimate ``1 / (1/M_n + theta_hat_1)`` [kg].
     """
     reach_d, reach_k, rho, layer = p[0], p[1], p[2], p[3]
     gain_mass, gain_viscous = p[4], p[5]
@@ -76,13 +78,18 @@ def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_re
                + state[THETA_MASS] * phi_mass + state[THETA_VISCOUS] * phi_viscous
                + rho * error + reach_d * s + reach_k * switching)  # (45)
     command = inertia / radius * bracket
+    state[MASS_ESTIMATE] = 1.0 / (1.0 / mass_n + state[THETA_MASS])
     if (command >= max_torque and error > 0.0) or (command <= 0.0 and error < 0.0):
         return command, s, torque_a  # saturated: hold integral and estimates
     state[INTEGRAL] = integral
+    window = p[16]
+    if window > 0.0 and abs(s) > window:
+        return command, s, torque_a  # outside the adaptation window: estimates held
     th_m = state[THETA_MASS] + dt * gain_mass * s * phi_mass  # (49)
     th_v = state[THETA_VISCOUS] + dt * gain_viscous * s * phi_viscous
     state[THETA_MASS] = min(max(th_m, p[11]), p[12])
     state[THETA_VISCOUS] = min(max(th_v, p[13]), p[14])
+    state[MASS_ESTIMATE] = 1.0 / (1.0 / mass_n + state[THETA_MASS])
     return command, s, torque_a
 
 
@@ -113,6 +120,12 @@ class ASMController(Controller):
         Projection box of the viscous estimate: ``-B_n <= B_p <= viscous_range B_n``.
     integral_limit : float
         Bound on ``|rho integral(e)|`` in (33) [m/s]; 0 = unbounded (anti-windup).
+    adaptation_window : float
+        The estimates adapt only while ``|s| <= adaptation_window`` [m/s], i.e. on
+        the sliding layer, where the equivalent control (36) describes the loop; in
+        the reaching phase ``s`` is set by the actuator's dead time and lag, not by
+        the parameter error (docs/reconstruction.md, R8). 0 = adapt always, the
+        plain law (49).
     """
 
     reaching_d: float = 1.62
@@ -127,20 +140,21 @@ class ASMController(Controller):
     mass_range: tuple = (0.5, 3.0)
     viscous_range: float = 10.0
     integral_limit: float = 0.0
+    adaptation_window: float = 1.0
 
     parameter_names = ("reaching_d", "reaching_k", "rho", "boundary_layer", "adaptation_mass",
                        "adaptation_viscous", "nominal_mass", "nominal_viscous",
                        "nominal_normal_force", "wheel_radius", "wheel_inertia",
                        "theta_mass_min", "theta_mass_max", "theta_viscous_min",
-                       "theta_viscous_max", "integral_limit")
-    state_names = ("sliding_integral_m", "theta_mass", "theta_viscous")
+                       "theta_viscous_max", "integral_limit", "adaptation_window")
+    state_names = ("sliding_integral_m", "theta_mass", "theta_viscous", "mass_estimate_kg")
     step = asmc_step
     uses_design_mu = True
 
     def __post_init__(self):
         super().__post_init__()
         for name in ("reaching_d", "reaching_k", "rho", "boundary_layer", "adaptation_mass",
-                     "adaptation_viscous", "integral_limit"):
+                     "adaptation_viscous", "integral_limit", "adaptation_window"):
             self._check(name, getattr(self, name))
         for name in ("nominal_mass", "nominal_normal_force"):
             if getattr(self, name) is not None:
@@ -172,7 +186,8 @@ class ASMController(Controller):
                 "theta_mass_max": 1.0 / (self.mass_range[0] * mass_n) - 1.0 / mass_n,
                 "theta_viscous_min": -visc_n,
                 "theta_viscous_max": self.viscous_range * max(visc_n, 1e-12),
-                "integral_limit": self.integral_limit}
+                "integral_limit": self.integral_limit,
+                "adaptation_window": self.adaptation_window}
 
     def design_normal_force(self, normal_force):
         """N_n: the nominal normal force (default the scenario's initial one) [N]."""
