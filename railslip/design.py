@@ -16,14 +16,43 @@ Around an operating point the slip velocity obeys, from eqs. (3)-(4),
 These are the usual crossover / phase-margin checks an engineer does by hand;
 docs/reconstruction.md (R8) uses them to decide the gains.
 """
+import math
+
 import numpy as np
 from scipy.optimize import brentq
 
 
-def actuator_response(omega, dead_time=0.15, time_constant=0.6):
-    """Frequency response of ``exp(-T_dead s) / (T_lag s + 1)`` at ``omega`` [rad/s]."""
+def actuator_response(omega, dead_time=0.15, time_constant=0.6, pade_order=None):
+    """Frequency response of ``exp(-T_dead s) / (T_lag s + 1)`` at ``omega`` [rad/s].
+
+    Parameters
+    ----------
+    omega : array_like
+        Angular frequency [rad/s].
+    dead_time : float
+        T_dead [s].
+    time_constant : float
+        T_lag [s].
+    pade_order : int, optional
+        None for the exact delay; otherwise the delay is the ``[n/n]`` Pade
+        approximant of ``exp(-T_dead s)`` (as ``railslip.control.actuator`` and
+        ``control.pade`` build it), so that the loop can be compared with
+        python-control's margins on the same rational loop.
+    """
     s = 1j * np.asarray(omega, float)
-    return np.exp(-dead_time * s) / (time_constant * s + 1.0)
+    if pade_order is None or dead_time == 0:
+        delay = np.exp(-dead_time * s)
+    else:
+        n = int(pade_order)
+        # [n/n] Pade of exp(-x), x = T_dead s: coefficients (2n-k)! n! / ((2n)! k! (n-k)!)
+        c = np.array([math.factorial(2 * n - k) * math.factorial(n)
+                      / (math.factorial(2 * n) * math.factorial(k) * math.factorial(n - k))
+                      for k in range(n + 1)])
+        x = dead_time * s
+        num = sum(ck * (-x) ** k for k, ck in enumerate(c))
+        den = sum(ck * x ** k for k, ck in enumerate(c))
+        delay = num / den
+    return delay / (time_constant * s + 1.0)
 
 
 def pi_loop(omega, kp, ki, radius=0.43, inertia=60.0, natural_damping=0.0, **actuator):
