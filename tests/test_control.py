@@ -1,4 +1,6 @@
 """railslip.control against python-control itself (the optional extra railslip[control])."""
+import os
+
 import numpy as np
 import pytest
 
@@ -181,3 +183,48 @@ def test_closed_loop_reproduces_the_asmc_bristle_limit_cycle():
 def test_bad_controller_is_refused():
     with pytest.raises(TypeError, match="PIController or ASMController"):
         rc.closed_loop(object(), PLANT)
+
+
+# ------------------------------------------------------------ the command line and the example
+def test_cli_margins_prints_and_writes_the_table(tmp_path):
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from railslip.cli import main
+
+    csv, png = tmp_path / "m.csv", tmp_path / "bode.png"
+    res = CliRunner().invoke(main, ["margins", "--csv", str(csv), "--bode", str(png)])
+    assert res.exit_code == 0, res.output
+    assert "beam reference" in res.output and "-4.6" in res.output
+    table = pd.read_csv(csv)
+    assert list(table.columns) == rc.MARGIN_COLUMNS
+    asmc_peak = table[(table.case == "ASMC") & (table.operating_point == "adhesion peak")]
+    assert float(asmc_peak.phase_margin_exact_deg.iloc[0]) == pytest.approx(-4.56, abs=0.01)
+    assert png.stat().st_size > 10_000
+
+
+def test_cli_margins_refuses_a_missing_folder(tmp_path):
+    from click.testing import CliRunner
+
+    from railslip.cli import main
+
+    res = CliRunner().invoke(main, ["margins", "--bode", str(tmp_path / "no" / "b.png")])
+    assert res.exit_code == 2
+    assert res.output.startswith("error: --bode: folder")
+
+
+def test_example_script_runs(tmp_path, capsys):
+    import runpy
+    import sys
+
+    path = os.path.join(os.path.dirname(__file__), os.pardir, "examples", "control_margins.py")
+    out = tmp_path / "bode.png"
+    argv = sys.argv
+    sys.argv = [path, "--out", str(out), "--pade-order", "4"]
+    try:
+        runpy.run_path(path, run_name="__main__")
+    finally:
+        sys.argv = argv
+    text = capsys.readouterr().out
+    assert "ASMC" in text and "beam reference" in text
+    assert out.stat().st_size > 10_000
