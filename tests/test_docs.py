@@ -16,14 +16,30 @@ def _python_blocks(path):
         return re.findall(r"```python\n(.*?)```", fh.read(), re.S)
 
 
-@pytest.mark.parametrize("path", ["README.md", "docs/api.md"])
+def _has(module):
+    try:
+        __import__(module)
+    except ImportError:
+        return False
+    return True
+
+
+NEEDS_CONTROL = pytest.mark.skipif(not _has("control"), reason='python-control is not '
+                                   'installed: pip install ".[control]"')
+
+
+@pytest.mark.parametrize("path", ["README.md", "docs/api.md", "docs/tutorials/reproduce.md",
+                                  "docs/tutorials/identify.md", "docs/tutorials/sweep.md",
+                                  pytest.param("docs/control.md", marks=NEEDS_CONTROL)])
 def test_python_examples_run(path, tmp_path, monkeypatch):
+    """Every ```python block of the page runs, in order, in one namespace."""
     monkeypatch.chdir(tmp_path)
     import matplotlib
 
     matplotlib.use("Agg")
+    namespace = {}
     for block in _python_blocks(path):
-        exec(compile(block, path, "exec"), {})
+        exec(compile(block, path, "exec"), namespace)
 
 
 def test_cli_reference_is_current():
@@ -37,3 +53,38 @@ def test_cli_reference_is_current():
 def test_examples_parse(name):
     sc = load_config(os.path.join(ROOT, "examples", name))
     assert sc.dt > 0
+
+
+@pytest.mark.skipif(not _has("mkdocs") or not _has("mkdocstrings"),
+                    reason='mkdocs is not installed: pip install ".[docs]"')
+def test_site_builds_strict(tmp_path):
+    """mkdocs build --strict: a broken link, a missing page or a docstring griffe cannot
+    parse (e.g. a documented parameter that is not in the signature) fails."""
+    res = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir",
+                          str(tmp_path / "site")], cwd=ROOT, capture_output=True, text=True,
+                         env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
+    assert res.returncode == 0, res.stderr[-3000:]
+    reference = (tmp_path / "site" / "reference" / "control" / "index.html").read_text()
+    assert "railslip.control.linearize" in reference  # the API reference is generated
+    assert ":class:" not in reference                 # Sphinx roles rendered as code
+
+
+def test_sphinx_markup_extension():
+    sys.path.insert(0, os.path.join(ROOT, "docs", "_griffe"))
+    try:
+        from sphinx_markup import to_markdown
+    finally:
+        sys.path.pop(0)
+    assert to_markdown("see :class:`~railslip.Scenario` and :func:`.kernels.step`") == \
+        "see `railslip.Scenario` and `kernels.step`"
+    assert to_markdown("it reads::\n\n    x = 1\n") == "it reads:\n\n    x = 1\n"
+
+
+def test_site_quick_start_is_the_readme_quick_start():
+    def bash_blocks(path):
+        with open(os.path.join(ROOT, path)) as fh:
+            text = fh.read()
+        quick = text[text.index("## Quick start"):]
+        return re.findall(r"```bash\n(.*?)```", quick, re.S)[:2]
+
+    assert bash_blocks("docs/index.md") == bash_blocks("README.md")
