@@ -67,7 +67,7 @@ nav:
       - Reproduce the paper: tutorials/reproduce.md
       - Identify your own rig data: tutorials/identify.md
       - Run a Monte-Carlo sweep: tutorials/sweep.md
-      - Control design with python-control: control.md
+      - Design a slip loop with python-control: tutorials/control.md
       # the 'assess a WSP design' tutorial goes here
   - Integrations:
       - python-control: control.md

@@ -30,7 +30,9 @@ NEEDS_CONTROL = pytest.mark.skipif(not _has("control"), reason='python-control i
 
 @pytest.mark.parametrize("path", ["README.md", "docs/api.md", "docs/tutorials/reproduce.md",
                                   "docs/tutorials/identify.md", "docs/tutorials/sweep.md",
-                                  pytest.param("docs/control.md", marks=NEEDS_CONTROL)])
+                                  pytest.param("docs/control.md", marks=NEEDS_CONTROL),
+                                  pytest.param("docs/tutorials/control.md",
+                                               marks=NEEDS_CONTROL)])
 def test_python_examples_run(path, tmp_path, monkeypatch):
     """Every ```python block of the page runs, in order, in one namespace."""
     monkeypatch.chdir(tmp_path)
