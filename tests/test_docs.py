@@ -71,6 +71,7 @@ def test_site_builds_strict(tmp_path):
     assert ":class:" not in reference                 # Sphinx roles rendered as code
 
 
+@pytest.mark.skipif(not _has("griffe"), reason='griffe is not installed: pip install ".[docs]"')
 def test_sphinx_markup_extension():
     sys.path.insert(0, os.path.join(ROOT, "docs", "_griffe"))
     try:
