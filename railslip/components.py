@@ -160,6 +160,11 @@ class Registry:
             if len(got) != len(args):
                 raise ComponentError(f"{where}: {attr!r} must take {len(args)} arguments "
                                      f"{args}, it takes {got}")
+        if getattr(cls, "dynamic", False) and getattr(cls, "derivative", None) is None \
+                and self is ADHESION_MODELS:
+            raise ComponentError(f"{where}: a dynamic model declares its continuous-time "
+                                 f"'derivative' (p, z, slip_velocity, wheel_linear_speed, "
+                                 f"speed, normal_force, rail_level) -> (mu, dz/dt)")
         params = Layout(cls.parameter_names, f"{where} parameters")
         states = Layout(cls.state_names, f"{where} states")
         if states.size > self.state_slots:

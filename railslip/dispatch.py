@@ -121,6 +121,9 @@ def _write_once(path, text):
 def compiled(template=None):
     """An engine compiled for the components registered now (a module).
 
+    Built once per template and set of registered components, and cached in
+    memory and (by numba) on disk.
+
     Parameters
     ----------
     template : module, optional
@@ -130,9 +133,6 @@ def compiled(template=None):
         absolute imports only. Default :mod:`railslip.engine`, whose compiled
         module holds ``run_kernel``, ``batch_parallel``, ``batch_serial``,
         ``steady_array`` and the dispatchers.
-
-    Built once per template and set of registered components, and cached in
-    memory and (by numba) on disk.
     """
     template = template or _engine_module
     key = (template.__name__, registry_digest())

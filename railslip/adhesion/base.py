@@ -90,6 +90,10 @@ class AdhesionModel(ABC):
     ``step``, ``steady``, ``limit``
         its compiled kernels (``limit``: the largest coefficient the contact can
         transmit at a slip velocity, which bounds the random adhesion force);
+    ``derivative``
+        for a dynamic model (``dynamic = True``), the continuous-time right-hand
+        side ``(p, z, slip_velocity, wheel_linear_speed, speed, normal_force,
+        rail_level) -> (mu, dz/dt)`` used to linearise it (:mod:`railslip.control`);
     ``fit``
         a :class:`FitSpec` for ``railslip identify`` (``None``: not identifiable),
         with :meth:`fit_starts` giving the optimiser's initial guesses.
@@ -105,6 +109,7 @@ class AdhesionModel(ABC):
     step = None
     steady = None
     limit = None
+    derivative = None
 
     def parameter_values(self):
         """Values of the packed layout's slots, by name (default: the fields of the same

@@ -20,7 +20,8 @@ from .._numba import kernel
 from .. import paper
 from ..validation import check_number
 from .base import CREEP_EXPONENT, AdhesionModel, FitSpec, register
-from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
+from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative, family_steady, \
+    family_step
 
 BRISTLE = 1
 
@@ -38,6 +39,13 @@ def bristle_stiffness_factor(p, rail_level):
     if n == 1.0:
         return rail_level
     return rail_level ** n if n != 0.0 else 1.0
+
+
+@kernel
+def bristle_derivative(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Continuous-time ``(mu, dz/dt)`` at state ``z`` (see :func:`.dynamic.family_derivative`)."""
+    level = bristle_level(p, abs(slip_velocity), rail_level)
+    return family_derivative(p, level, z, slip_velocity, wheel_linear_speed, bristle_stiffness_factor(p, rail_level))
 
 
 @kernel
@@ -100,6 +108,7 @@ class BristleModel(AdhesionModel):
     step = bristle_step
     steady = bristle_steady
     limit = bristle_limit
+    derivative = bristle_derivative
     fit = FitSpec(("stiffness", "beta", "gamma"), (1.0, 0.1, 0.0), (1e6, 100.0, 50.0),
                   {"renewal": paper.BRISTLE_RENEWAL})
 

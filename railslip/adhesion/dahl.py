@@ -12,7 +12,8 @@ import numpy as np
 from .._numba import kernel
 from .. import paper
 from .base import AdhesionModel, FitSpec, register
-from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
+from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative, family_steady, \
+    family_step
 
 DAHL = 2
 
@@ -21,6 +22,13 @@ DAHL = 2
 def dahl_level(p, abs_slip_velocity, rail_level):
     """Friction level g = mu_c (Coulomb), scaled by the rail."""
     return rail_level * p[FIRST_LEVEL_PARAMETER]
+
+
+@kernel
+def dahl_derivative(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Continuous-time ``(mu, dz/dt)`` at state ``z`` (see :func:`.dynamic.family_derivative`)."""
+    level = dahl_level(p, abs(slip_velocity), rail_level)
+    return family_derivative(p, level, z, slip_velocity, wheel_linear_speed, 1.0)
 
 
 @kernel
@@ -69,6 +77,7 @@ class DahlModel(AdhesionModel):
     step = dahl_step
     steady = dahl_steady
     limit = dahl_limit
+    derivative = dahl_derivative
     fit = FitSpec(("stiffness", "coulomb"), (1.0, 0.01), (1e6, 2.0),
                   {"renewal": paper.BRISTLE_RENEWAL})
 

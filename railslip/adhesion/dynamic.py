@@ -77,3 +77,16 @@ def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt, stiffness_fa
     mu = stiffness * z_new + p[DAMPING] * dz_dt + p[VISCOUS] * slip_velocity
     dmu = stiffness * gain + p[DAMPING] * decay + p[VISCOUS]
     return z_new, mu, dmu, gain
+
+
+@kernel
+def family_derivative(p, level, z, slip_velocity, wheel_linear_speed, stiffness_factor=1.0):
+    """Continuous-time right-hand side at state ``z``: ``(mu, dz/dt)``.
+
+    ``dz/dt = sigma - A z`` and ``mu = sigma0 z + sigma1 dz/dt + sigma2 sigma`` (for
+    linearisation and external ODE solvers, e.g. :mod:`railslip.control`).
+    """
+    rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_factor)
+    dz_dt = slip_velocity - rate * z
+    mu = stiffness_factor * p[STIFFNESS] * z + p[DAMPING] * dz_dt + p[VISCOUS] * slip_velocity
+    return mu, dz_dt

@@ -13,7 +13,8 @@ import numpy as np
 from .._numba import kernel
 from .. import paper
 from .base import AdhesionModel, FitSpec, register
-from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_steady, family_step
+from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative, family_steady, \
+    family_step
 
 LUGRE = 3
 
@@ -26,6 +27,13 @@ def lugre_level(p, abs_slip_velocity, rail_level):
     v_s = p[FIRST_LEVEL_PARAMETER + 2]
     delta = p[FIRST_LEVEL_PARAMETER + 3]
     return rail_level * (mu_c + (mu_s - mu_c) * np.exp(-(abs_slip_velocity / v_s) ** delta))
+
+
+@kernel
+def lugre_derivative(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Continuous-time ``(mu, dz/dt)`` at state ``z`` (see :func:`.dynamic.family_derivative`)."""
+    level = lugre_level(p, abs(slip_velocity), rail_level)
+    return family_derivative(p, level, z, slip_velocity, wheel_linear_speed, 1.0)
 
 
 @kernel
@@ -88,6 +96,7 @@ class LuGreModel(AdhesionModel):
     step = lugre_step
     steady = lugre_steady
     limit = lugre_limit
+    derivative = lugre_derivative
     fit = FitSpec(("stiffness", "coulomb", "static", "stribeck_velocity"),
                   (1.0, 0.005, 0.01, 0.01), (1e6, 2.0, 2.0, 100.0),
                   {"renewal": paper.BRISTLE_RENEWAL, "stribeck_exponent": 0.5,
