@@ -709,12 +709,15 @@ MARGIN_COLUMNS = ["case", "operating_point", "slip_ratio", "natural_damping_1_s"
 
 
 def section7_controllers():
-    """The paper's PI (beam and bristle gains) and ASMC (beam design), by case name."""
-    from . import paper
+    """The Section 7 preset's PI (beam and bristle gains) and ASMC (beam design), by case
+    name, under the shipped readings (:mod:`railslip.readings`: the PI gains read as a
+    tread force, T_b = r F)."""
+    from . import paper, readings
     from .controllers import ASMController, PIController
 
-    out = {f"PI-{d}": PIController(design_model=d, kp=kp, ki=ki)
-           for d, (kp, ki) in paper.PI_GAINS.items()}
+    out = {f"PI-{d}": PIController(design_model=d, **dict(zip(("kp", "ki"),
+                                                               readings.pi_gains(d))))
+           for d in paper.PI_GAINS}
     out["ASMC"] = ASMController(design_model="beam", **paper.ASMC_GAINS)
     return out
 
