@@ -370,15 +370,17 @@ class BatchStepper:
     ----------
     scenarios : sequence of Scenario
         One per run; any mix of models and settings.
-    parallel : bool or None
-        Use numba's thread pool (``True``), the calling thread (``False``), or
-        decide by batch size (``None``: parallel from 16 runs on).
+    parallel : bool
+        Use numba's thread pool (``True``) or the calling thread (``False``, the
+        default: one control interval of a run is ~10 samples, a few microseconds,
+        too little work per thread wake-up on a small shared machine; see
+        docs/performance.md).
 
     Runs are replaced one at a time with :meth:`set_scenario` (a vector
     environment's reset), which repacks the batch's inputs.
     """
 
-    def __init__(self, scenarios, parallel=None):
+    def __init__(self, scenarios, parallel=False):
         self.scenarios = list(scenarios)
         if not self.scenarios:
             raise ValueError("BatchStepper needs at least one scenario")
@@ -433,8 +435,7 @@ class BatchStepper:
         p = self.packed
         commands = np.ascontiguousarray(np.broadcast_to(np.asarray(commands, float),
                                                         (self.size,)))
-        parallel = self.parallel if self.parallel is not None else self.size >= 16
-        fn = advance_batch if parallel else advance_batch_serial
+        fn = advance_batch if self.parallel else advance_batch_serial
         fn(p.run_p, p.plant_p, p.schedule, p.schedule_off, p.adh_kind, p.adh_p, p.adh_p_off,
            p.noise, p.noise_off, p.speed_noise, p.speed_noise_off, p.wheel_noise,
            p.wheel_noise_off, p.act_p, self.x, self.buf, self.buf_off, commands,
@@ -464,9 +465,11 @@ class ControllerStepper:
     scenario : Scenario
         Gives the controller, its design model, the vehicle it is tuned for,
         ``dt``, the torque limit and the schedule of reference slips.
+    dt : float, optional
+        Controller sample [s] (its integrators' step); default the scenario's ``dt``.
     """
 
-    def __init__(self, scenario):
+    def __init__(self, scenario, dt=None):
         sc = scenario
         ctrl = sc.controller
         self.scenario = sc
@@ -474,7 +477,7 @@ class ControllerStepper:
         self.p = ctrl.parameters(sc.vehicle, sc.initial_normal_force)
         self.adh_kind = ctrl.design_model.kind
         self.adh_p = ctrl.design_model.parameters()
-        self.dt = float(sc.dt)
+        self.dt = float(sc.dt if dt is None else dt)
         self.radius = float(sc.vehicle.wheel_radius)
         self.max_torque = float(sc.actuator.max_torque)
         self.tau_f = float(sc.sensors.acceleration_time_constant)
@@ -494,7 +497,10 @@ class ControllerStepper:
         return float(row[S_SLIPREF]), float(row[S_CTRL_LEVEL])
 
     def filter_speed(self, measured_speed):
-        """Advance the acceleration filter ``s/(tau_f s + 1)`` by one sample [m/s^2]."""
+        """Advance the acceleration filter ``s/(tau_f s + 1)`` by one sample [m/s^2].
+
+        With ``tau_f = 0`` (an ideal sensor) the caller passes the acceleration itself.
+        """
         return float(acceleration_filter(self.filter, float(measured_speed), self.tau_f,
                                          self.dt))
 
