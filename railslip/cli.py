@@ -550,5 +550,30 @@ def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots,
                   f"({steps / max(outcome.wall_s, 1e-9):.3g} simulated steps/s)")
 
 
+# ---------------------------------------------------------------- FMI (issue #13)
+@main.command("export-fmu", short_help="Write FMI 2.0 co-simulation FMUs of the plant and controller.")
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="folder for plant.fmu and controller.fmu")
+@click.option("--part", type=click.Choice(["both", "plant", "controller"]), default="both",
+              show_default=True, help="which FMU(s) to write")
+@click.option("--dt", default=None, type=float, help=DT_HELP + " (overrides the file)")
+def export_fmu(config, out_dir, part, dt):
+    """Write FMI 2.0 co-simulation FMUs of the case in CONFIG (docs/fmi.md).
+
+    plant.fmu: input brake_torque_command [N m]; outputs speeds (true and
+    measured), slip_ratio, adhesion_force, brake_torque, distance, stopped.
+    controller.fmu: inputs measured_speed, measured_wheel_speed; output
+    brake_torque_command. Built with pythonfmu (pip install "railslip[fmi]"): the
+    importing host needs a Python 3 with railslip installed. The communication
+    step must be a whole number of run.dt.
+    """
+    from .fmi import export_command
+
+    if dt is not None:
+        _check_dt(dt)
+    export_command(config, out_dir, part, dt, error=UserError)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -63,11 +63,11 @@ CONTROLLER_VARIABLES = (
 )
 
 
-def _scenario(config):
+def _scenario(config, source=CONFIG_RESOURCE):
     from . import presets  # noqa: F401  (registers the presets)
     from .config import config_from_dict
 
-    return config_from_dict(copy.deepcopy(config), CONFIG_RESOURCE)
+    return config_from_dict(copy.deepcopy(config), source)
 
 
 def _read_config(resources):
@@ -248,21 +248,24 @@ def export_fmus(config, out_dir, parts=("plant", "controller")):
         if part not in PARTS:
             raise ValueError(f"part: one of {sorted(PARTS)}, got {part!r}")
     out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     written = []
-    for part in parts:
-        model, cls, description = PARTS[part]
-        with tempfile.TemporaryDirectory(prefix="railslip-fmu-") as tmp:
-            tmp = pathlib.Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="railslip-fmu-") as tmp:
+        tmp = pathlib.Path(tmp)
+        resource = tmp / "data" / CONFIG_RESOURCE
+        resource.parent.mkdir()
+        resource.write_text(json.dumps(config, indent=1, sort_keys=True))
+        built = []
+        for part in parts:  # build all first: nothing is written to out_dir half-way
+            model, cls, description = PARTS[part]
             script = tmp / f"railslip_{part}_fmu.py"
             script.write_text(_SLAVE.format(part=part, model=model, cls=cls,
                                             description=description))
-            resource = tmp / "data" / CONFIG_RESOURCE
-            resource.parent.mkdir()
-            resource.write_text(json.dumps(config, indent=1, sort_keys=True))
-            built = FmuBuilder.build_FMU(script, dest=tmp / "build", project_files=[resource])
+            built.append((part, FmuBuilder.build_FMU(script, dest=tmp / part,
+                                                     project_files=[resource])))
+        out.mkdir(parents=True, exist_ok=True)
+        for part, path in built:
             target = out / f"{part}.fmu"
-            shutil.move(str(built), target)
+            shutil.move(str(path), target)
             written.append(target)
     return written
 
@@ -275,7 +278,7 @@ def export_command(config_path, out_dir, part, dt, error):
         config = read_toml(path=config_path)
         if dt is not None:
             config.setdefault("run", {})["dt"] = dt
-        _scenario(config)
+        _scenario(config, str(config_path))
     except (ConfigError, ValueError) as exc:
         raise error(str(exc)) from None
     except OSError as exc:

@@ -210,19 +210,23 @@ class _Core:
             self.stepper = BatchStepper(scenarios, parallel=parallel)
             self.radius[:] = [sc.vehicle.wheel_radius for sc in scenarios]
             self.command = np.zeros(self.n)
+            self._refresh(slice(None))
         else:
             self.stepper.set_scenario(index, scenario)
             self.radius[index] = scenario.vehicle.wheel_radius
             self.command[index] = 0.0
-        self._refresh()
+            self._refresh(slice(index, index + 1))
 
-    def _refresh(self):
-        x = self.stepper.x
-        self.prev[:, 0] = x[:, X_V]
-        self.prev[:, 1] = x[:, X_SLIPERR]
-        self.prev[:, 2] = x[:, X_LOCKS]
-        self.prev[:, 3] = x[:, X_TEND]
-        _observe(x, self.radius, self.prev, self.spec.weights, self.obs, self.reward)
+    def _refresh(self, rows):
+        """Observation of freshly reset runs (reward 0)."""
+        x = self.stepper.x[rows]
+        prev = self.prev[rows]
+        prev[:, 0] = x[:, X_V]
+        prev[:, 1] = x[:, X_SLIPERR]
+        prev[:, 2] = x[:, X_LOCKS]
+        prev[:, 3] = x[:, X_TEND]
+        _observe(x, self.radius[rows], prev, self.spec.weights, self.obs[rows],
+                 self.reward[rows])
 
     def step(self, actions):
         x = self.stepper.x
