@@ -76,8 +76,11 @@ def _n_steps(run_p):
 
 
 @kernel
-def _sense(run_p, schedule, speed_noise, wheel_noise, x):
-    """Schedule and measurement of sample ``x[X_K]`` (advances the acceleration filter)."""
+def _sense(run_p, schedule, speed_noise, wheel_noise, x, scratch):
+    """Schedule and measurement of sample ``x[X_K]`` (advances the acceleration filter).
+
+    ``scratch`` is a one-element work array (the filter's state in the kernel's form).
+    """
     k = int(x[X_K])
     dt = run_p[R_DT]
     t = k * dt
@@ -91,10 +94,9 @@ def _sense(run_p, schedule, speed_noise, wheel_noise, x):
     x[X_WM] = w_m
     tau_f = run_p[R_TAU_F]
     if tau_f > 0.0:
-        filt = np.empty(1)
-        filt[0] = x[X_FILT]
-        x[X_ACCEL] = acceleration_filter(filt, v_m, tau_f, dt)
-        x[X_FILT] = filt[0]
+        scratch[0] = x[X_FILT]
+        x[X_ACCEL] = acceleration_filter(scratch, v_m, tau_f, dt)
+        x[X_FILT] = scratch[0]
     else:
         x[X_ACCEL] = x[X_PREV_ACCEL]
 
@@ -113,7 +115,7 @@ def initial_state(run_p, plant_p, schedule, speed_noise, wheel_noise, x, act_buf
     x[X_NORMAL] = schedule[0, S_NORMAL]
     x[X_LEVEL] = schedule[0, S_LEVEL]
     x[X_VISCOUS] = plant_p[P_B0]
-    _sense(run_p, schedule, speed_noise, wheel_noise, x)
+    _sense(run_p, schedule, speed_noise, wheel_noise, x, np.empty(1))
 
 
 @kernel
@@ -228,7 +230,7 @@ def advance(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wheel
             x[X_STATUS] = STATUS_TIMEOUT
             x[X_DONE] = 1.0
             break
-        _sense(run_p, schedule, speed_noise, wheel_noise, x)
+        _sense(run_p, schedule, speed_noise, wheel_noise, x, one)
     return done
 
 

@@ -1,0 +1,73 @@
+"""Steps per second of railslip/WheelSlip-v0: the compiled vector env against SyncVectorEnv.
+
+    pip install ".[gym]"
+    python benchmarks/gym_vector.py [--quick] [--sizes 8 64 256]
+
+For each number of sub-environments N: ``WheelSlipVectorEnv`` (one compiled
+lock-step call per step, in the calling thread; and with ``parallel=True``, the
+``prange`` kernel on numba's threads) and Gymnasium's ``SyncVectorEnv`` over N
+``WheelSlipEnv``, all on the same seeded random actions (uniform in [-1, 1], so
+wheels lock and episodes end and autoreset as in early training), the default
+10 ms control interval (10 plant samples per step) and the Section 7 case. A
+figure is sub-environment steps per second (N x vector steps / wall time), the
+best of repeats after a warm-up; the ratio is taken within this process.
+
+The last line is ``vector_steps_per_s=<x> sync_steps_per_s=<y> ratio=<x/y>`` for
+the largest N.
+"""
+import argparse
+import platform
+import time
+
+import numba
+import numpy as np
+
+import gymnasium as gym
+import railslip.gym as rg
+
+
+def measure(env, n, seconds, repeat):
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.0, 1.0, (512, n, 1)).astype(np.float32)
+    env.reset(seed=0)
+    for k in range(20):  # warm-up (compiled kernels loaded, first resets)
+        env.step(actions[k % 512])
+    best = 0.0
+    for _ in range(repeat):
+        steps = 0
+        start = time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            for k in range(50):
+                env.step(actions[(steps + k) % 512])
+            steps += 50
+        best = max(best, steps * n / (time.perf_counter() - start))
+    return best
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="short runs (1 repeat of 0.5 s)")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 8, 64, 256])
+    args = parser.parse_args(argv)
+    seconds, repeat = (0.5, 1) if args.quick else (2.0, 3)
+    print(f"# {platform.processor() or platform.machine()}, numba {numba.__version__} "
+          f"({numba.config.THREADING_LAYER} requested, {numba.get_num_threads()} threads), "
+          f"gymnasium {gym.__version__}")
+    print(f"{'N':>5}{'compiled':>14}{'compiled prange':>18}{'SyncVectorEnv':>16}"
+          f"{'ratio':>8}{'ratio prange':>14}")
+    single = measure(gym.make("railslip/WheelSlip-v0"), 1, seconds, repeat)
+    print(f"# one WheelSlipEnv through gymnasium.make (with its checker wrappers): "
+          f"{single:.3g} steps/s")
+    for n in args.sizes:
+        serial = measure(rg.WheelSlipVectorEnv(num_envs=n), n, seconds, repeat)
+        threaded = measure(rg.WheelSlipVectorEnv(num_envs=n, parallel=True), n, seconds, repeat)
+        sync = measure(gym.vector.SyncVectorEnv([rg.WheelSlipEnv for _ in range(n)]), n,
+                       seconds, repeat)
+        print(f"{n:>5}{serial:>14.3g}{threaded:>18.3g}{sync:>16.3g}{serial / sync:>8.1f}"
+              f"{threaded / sync:>14.1f}")
+    print(f"vector_steps_per_s={serial:.4g} sync_steps_per_s={sync:.4g} "
+          f"ratio={serial / sync:.1f}")
+
+
+if __name__ == "__main__":
+    main()
