@@ -181,3 +181,18 @@ def test_bad_arguments_are_refused():
         rg.WheelSlipEnv(randomize={"runs": 3})
     with pytest.raises(ValueError, match="num_envs"):
         rg.WheelSlipVectorEnv(num_envs=0)
+
+
+def test_example_script_runs(capsys):
+    import importlib.util
+    import os
+
+    path = os.path.join(os.path.dirname(__file__), os.pardir, "examples", "gym_policies.py")
+    spec = importlib.util.spec_from_file_location("gym_policies", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--episodes", "1", "--speed-kmh", "40"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines[1:]] == ["random", "PI", "ASMC"]
+    pi, asmc = (float(lines[i].split()[-5]) for i in (2, 3))  # braking distances [m]
+    assert 20 < asmc < pi < 400
