@@ -65,6 +65,7 @@ def main(argv=None):
                        seconds, repeat)
         print(f"{n:>5}{serial:>14.3g}{threaded:>18.3g}{sync:>16.3g}{serial / sync:>8.1f}"
               f"{threaded / sync:>14.1f}")
+    print(f"# numba threading layer used by the prange kernel: {numba.threading_layer()}")
     print(f"vector_steps_per_s={serial:.4g} sync_steps_per_s={sync:.4g} "
           f"ratio={serial / sync:.1f}")
 

@@ -379,7 +379,7 @@ class BatchStepper:
         docs/performance.md).
 
     Runs are replaced one at a time with :meth:`set_scenario` (a vector
-    environment's reset), which repacks the batch's inputs.
+    environment's reset).
     """
 
     def __init__(self, scenarios, parallel=False):
@@ -394,9 +394,12 @@ class BatchStepper:
             self.reset(i)
 
     def _pack(self):
-        from .batch import pack
+        from .batch import PackedBatch
+        from .simulation import kernel_inputs
 
-        self.packed = pack(self.scenarios, record=False)
+        if not hasattr(self, "_inputs"):
+            self._inputs = [kernel_inputs(sc, record=False)[0] for sc in self.scenarios]
+        self.packed = PackedBatch(self._inputs, [0] * self.size)
         delays = [int(self.packed.act_p[i, A_DELAY]) + 1 for i in range(self.size)]
         self.buf_off = np.zeros(self.size + 1, dtype=np.int64)
         np.cumsum(delays, out=self.buf_off[1:])
@@ -412,14 +415,45 @@ class BatchStepper:
         self.dt = self.packed.run_p[:, R_DT].copy()
         self.max_torque = self.packed.act_p[:, A_TMAX].copy()
 
+    def _replace_in_place(self, i, inputs):
+        """Write run ``i``'s new inputs into the packed arrays if every length matches."""
+        from .batch import _FIELDS, _RAGGED
+
+        p = self.packed
+        new = dict(zip(_FIELDS, inputs))
+        if int(new["act_p"][A_DELAY]) + 1 != self.buf_off[i + 1] - self.buf_off[i]:
+            return False
+        for name in _RAGGED:
+            off = getattr(p, name + "_off")
+            if np.asarray(new[name]).shape[0] != off[i + 1] - off[i]:
+                return False
+        for name in _RAGGED:
+            off = getattr(p, name + "_off")
+            getattr(p, name)[off[i]:off[i + 1]] = new[name]
+        for name in ("run_p", "plant_p", "act_p", "adh_kind", "ctrl_kind", "ctrl_adh_kind"):
+            getattr(p, name)[i] = new[name]
+        self.dt[i] = p.run_p[i, R_DT]
+        self.max_torque[i] = p.act_p[i, A_TMAX]
+        return True
+
     @property
     def size(self):
         return len(self.scenarios)
 
     def set_scenario(self, i, scenario):
-        """Replace run ``i`` by a new run of ``scenario``, at t = 0."""
+        """Replace run ``i`` by a new run of ``scenario``, at t = 0.
+
+        Its inputs are written in place when their lengths match the old run's
+        (same schedule rows, noise lengths, dead time); otherwise the batch is
+        repacked from the kept inputs.
+        """
+        from .simulation import kernel_inputs
+
+        inputs, _ = kernel_inputs(scenario, record=False)
         self.scenarios[i] = scenario
-        self._pack()
+        self._inputs[i] = inputs
+        if not self._replace_in_place(i, inputs):
+            self._pack()
         self.reset(i)
 
     def reset(self, i):
@@ -435,8 +469,10 @@ class BatchStepper:
         Runs already done do not move. Returns the samples each run advanced.
         """
         p = self.packed
-        commands = np.ascontiguousarray(np.broadcast_to(np.asarray(commands, float),
-                                                        (self.size,)))
+        commands = np.asarray(commands, dtype=float)
+        if commands.shape != (self.size,):
+            commands = np.broadcast_to(commands, (self.size,))
+        commands = np.ascontiguousarray(commands)
         fn = advance_batch if self.parallel else advance_batch_serial
         fn(p.run_p, p.plant_p, p.schedule, p.schedule_off, p.adh_kind, p.adh_p, p.adh_p_off,
            p.noise, p.noise_off, p.speed_noise, p.speed_noise_off, p.wheel_noise,

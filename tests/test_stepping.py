@@ -74,3 +74,26 @@ def test_batch_stepper_equals_single_steppers():
     batch.set_scenario(1, scenarios[2].replace(seed=9))
     np.testing.assert_array_equal(batch.x[0], before)
     assert batch.x[1, STATE.index("k")] == 0
+
+
+def test_batch_set_scenario_in_place_and_repacked():
+    """A replaced run equals a fresh single run, whether its inputs fit in place or not."""
+    scenarios = [paper_section7("pi", "beam", seed=s).replace(max_time=3.0) for s in range(3)]
+    batch = BatchStepper(scenarios)
+    batch.step(2000.0, 100)
+    same_shape = scenarios[0].replace(seed=11, initial_speed=20.0)
+    other_shape = scenarios[0].replace(max_time=2.0, events=())  # shorter noise, one segment
+    for new in (same_shape, other_shape):
+        packed_before = batch.packed
+        batch.set_scenario(1, new)
+        assert (batch.packed is packed_before) == (new is same_shape)
+        single = Stepper(new)
+        for _ in range(30):
+            batch.step(np.array([2000.0, 4000.0, 1000.0]), 10)
+            single.step(4000.0, 10)
+        np.testing.assert_array_equal(batch.x[1], single.x)
+    ref = Stepper(scenarios[2])
+    ref.step(2000.0, 100)
+    for _ in range(60):
+        ref.step(1000.0, 10)
+    np.testing.assert_array_equal(batch.x[2], ref.x)
