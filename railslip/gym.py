@@ -41,6 +41,7 @@ from .stepping import (X_ACCEL, X_COMMAND, X_CTRL_LEVEL, X_DONE, X_LOCKS, X_NORM
                        X_SLIPREF, X_STATUS, X_STOPPED, X_TA_OBS, X_TEND, X_TORQUE, X_V, X_VM,
                        X_WM, BatchStepper, ControllerStepper)
 from .units import GRAVITY
+from .validation import check_number
 
 OBSERVATIONS = ("speed_m_s", "wheel_speed_m_s", "slip_ratio", "deceleration_m_s2",
                 "brake_torque_Nm", "brake_command_Nm", "slip_ratio_ref",
@@ -171,8 +172,10 @@ class _Spec:
         if action_type not in ("torque", "valves"):
             raise ValueError(f"action_type: 'torque' or 'valves', got {action_type!r}")
         self.action_type = action_type
-        self.valve_rate = float(valve_rate)
-        self.weights = np.array([decel_weight, slip_weight, lock_penalty], dtype=float)
+        self.valve_rate = check_number("valve_rate", valve_rate, low=0, low_open=True)
+        self.weights = np.array([check_number(name, value) for name, value in (
+            ("decel_weight", decel_weight), ("slip_weight", slip_weight),
+            ("lock_penalty", lock_penalty))])
         self.dtype = np.dtype(dtype)
         if self.dtype not in (np.float32, np.float64):
             raise ValueError(f"dtype: float32 or float64, got {self.dtype}")

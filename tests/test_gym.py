@@ -179,6 +179,10 @@ def test_bad_arguments_are_refused():
                                                     "low": -1.0, "high": 1.0}]})
     with pytest.raises(ValueError, match="randomize: unknown key"):
         rg.WheelSlipEnv(randomize={"runs": 3})
+    with pytest.raises(ValueError, match="valve_rate must be a finite number > 0"):
+        rg.WheelSlipEnv(action_type="valves", valve_rate=0.0)
+    with pytest.raises(ValueError, match="lock_penalty"):
+        rg.WheelSlipEnv(lock_penalty=float("nan"))
     with pytest.raises(ValueError, match="num_envs"):
         rg.WheelSlipVectorEnv(num_envs=0)
 
