@@ -200,3 +200,17 @@ def test_example_script_runs(capsys):
     assert [ln.split()[0] for ln in lines[1:]] == ["random", "PI", "ASMC"]
     pi, asmc = (float(lines[i].split()[-5]) for i in (2, 3))  # braking distances [m]
     assert 20 < asmc < pi < 400
+
+
+def test_docs_gym_examples_run(tmp_path, monkeypatch):
+    import os
+    import re
+
+    path = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "gym.md")
+    with open(path) as fh:
+        blocks = re.findall(r"```python\n(.*?)```", fh.read(), re.S)
+    assert len(blocks) >= 3
+    monkeypatch.chdir(tmp_path)
+    namespace = {}  # read in order, as a reader runs them
+    for block in blocks:
+        exec(compile(block, "docs/gym.md", "exec"), namespace)
