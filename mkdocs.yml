@@ -71,7 +71,8 @@ nav:
       # the 'assess a WSP design' tutorial goes here
   - Integrations:
       - python-control: control.md
-      # Gymnasium (gym.md) and FMI (fmi.md) go here
+      - Gymnasium: gym.md
+      - FMI co-simulation: fmi.md
   - User guide:
       - Configuration files: configuration.md
       - Identification: identification.md
