@@ -145,12 +145,17 @@ def _model(section, where):
     if name not in ADHESION_MODELS:
         raise ConfigError(f"{where}.model: unknown adhesion model {name!r}; allowed: "
                           f"{', '.join(sorted(ADHESION_MODELS))}")
-    allowed = {f.name for f in fields(ADHESION_MODELS[name])}
+    cls = ADHESION_MODELS[name]
+    allowed = {f.name for f in fields(cls)}
+    if callable(getattr(cls, "preset", None)):
+        allowed.add("preset")  # a published parameter set (e.g. Polach's "dry", "wet")
     for key in data:
         if key not in allowed:
             raise ConfigError(f"{where}.{key}: unknown parameter of model {name!r}; allowed: "
                               f"{', '.join(sorted(allowed))}")
     try:
+        if "preset" in data:
+            return cls.preset(data.pop("preset"), **data)
         return get_adhesion_model(name, **data)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"{where}.{exc}") from None

@@ -232,7 +232,7 @@ def test_all_models_and_uneven_sampling(rig_files, tmp_path):
     assert res.exit_code == 0, res.output
     assert "resampled" in res.output
     params = json.loads((tmp_path / "o" / "params.json").read_text())
-    assert set(params["models"]) == {"beam", "bristle", "dahl", "lugre"}
+    assert set(params["models"]) == {"beam", "bristle", "dahl", "lugre", "polach"}
     br = params["models"]["bristle"]["per_v0"]["140"]
     assert br["errors"]["mean_absolute"] < 0.003
     assert params["models"]["bristle"]["speed_dependence"]["message"].startswith("one initial")

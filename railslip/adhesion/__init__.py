@@ -8,6 +8,9 @@ from .beam import BeamModel
 from .bristle import BristleModel
 from .dahl import DahlModel
 from .lugre import LuGreModel
+from .polach import POLACH_PRESETS, PolachModel
+from .tabulated import TabulatedModel
 
 __all__ = ["ADHESION_MODELS", "AdhesionModel", "BeamModel", "BristleModel", "DahlModel",
-           "LuGreModel", "get_adhesion_model", "register"]
+           "LuGreModel", "POLACH_PRESETS", "PolachModel", "TabulatedModel", "get_adhesion_model",
+           "register"]

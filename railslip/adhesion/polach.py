@@ -1,0 +1,199 @@
+"""Polach's creep-force model with falling friction (Polach 1999, 2005).
+
+The tangential force of a wheel-rail contact at creepage ``s = sigma / v``
+(longitudinal only: no spin, no lateral creep) is, Polach (2005), eq. (7)::
+
+    F = (2 Q mu / pi) [ k_A eps / (1 + (k_A eps)^2) + arctan(k_S eps) ]
+
+with the gradient of the tangential stress in the area of adhesion::
+
+    eps = (2/3) (C pi a^2 b) / (Q mu) s
+
+and the friction coefficient falling with the slip velocity ``w = |sigma|``::
+
+    mu = mu_0 [ (1 - A) exp(-B w) + A ]
+
+``k_A`` (adhesion area) and ``k_S`` (slip area, ``k_S <= k_A <= 1``) reduce
+the initial slope of the Kalker-like curve. The adhesion coefficient returned is
+``F / Q``. Note the squared product ``(k_A eps)^2`` in the first term: one
+well-known open-source implementation writes ``k_A eps^2``, which is not
+Polach's formula (docs/adhesion.md).
+
+The rail level ``c`` scales the friction coefficient (``mu_0 c``), never the
+contact stiffness ``C``: a wet rail lowers the limit, not the creep slope (the
+contract of :mod:`railslip.adhesion.base`). The contact half-axes ``a`` (in the
+rolling direction) and ``b`` are given at a reference wheel load and follow
+Hertz's ``a, b ~ Q^(1/3)`` at other loads (or are held fixed,
+``hertz_reference_load = 0``).
+
+Published parameter sets are :data:`POLACH_PRESETS` (``PolachModel.preset("dry")``);
+:meth:`PolachModel.interpolated` gives the linear interpolation in ``mu_0`` for
+intermediate rail conditions.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numba import kernel
+from ..slip import MIN_SPEED
+from .base import AdhesionModel, FitSpec, register
+
+
+@kernel
+def polach_mu(p, slip_velocity, speed, normal_force, rail_level):
+    """Polach's adhesion coefficient F/Q and d(F/Q)/d sigma [s/m].
+
+    ``p = [mu_0, A, B, k_A, k_S, C, a, b, Q_ref]`` (SI: B in s/m, C in N/m^3,
+    a, b in m, Q_ref in N).
+    """
+    mu_0 = p[0] * rail_level
+    share = p[1]
+    decay = p[2]
+    k_a = p[3]
+    k_s = p[4]
+    stiffness = p[5]
+    a = p[6]
+    b = p[7]
+    q_ref = p[8]
+    if mu_0 <= 0.0 or normal_force <= 0.0:
+        return 0.0, 0.0
+    if q_ref > 0.0:  # Hertz: the half-axes grow as the cube root of the load
+        scale = (normal_force / q_ref) ** (1.0 / 3.0)
+        a = a * scale
+        b = b * scale
+    sign = 1.0 if slip_velocity >= 0.0 else -1.0
+    w = abs(slip_velocity)
+    v = speed if speed > MIN_SPEED else MIN_SPEED
+    # friction falling with the slip velocity
+    e = np.exp(-decay * w)
+    mu = mu_0 * ((1.0 - share) * e + share)
+    dmu = -mu_0 * (1.0 - share) * decay * e
+    # gradient of the tangential stress: eps = (2/3) C pi a^2 b s / (Q mu), s = w / v
+    kk = 2.0 / 3.0 * stiffness * np.pi * a * a * b / normal_force / v
+    eps = kk * w / mu
+    deps = kk / mu * (1.0 - w * dmu / mu)
+    xa = k_a * eps
+    xs = k_s * eps
+    f = xa / (1.0 + xa * xa) + np.arctan(xs)
+    df = k_a * (1.0 - xa * xa) / ((1.0 + xa * xa) * (1.0 + xa * xa)) + k_s / (1.0 + xs * xs)
+    coeff = 2.0 * mu / np.pi * f
+    dcoeff = 2.0 / np.pi * (dmu * f + mu * df * deps)
+    return sign * coeff, dcoeff
+
+
+@kernel
+def polach_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
+    """Contract step: Polach's model is static, so ``z`` is returned unchanged."""
+    mu, dmu = polach_mu(p, slip_velocity, speed, normal_force, rail_level)
+    return z, mu, dmu, 0.0
+
+
+@kernel
+def polach_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    """Steady state of the static model: the curve itself."""
+    mu, _ = polach_mu(p, slip_velocity, speed, normal_force, rail_level)
+    return mu
+
+
+POLACH_PRESETS = {
+    # Polach (2005), Wear 258, Table of parameters for the dry and wet rail (published)
+    "dry": {"mu_0": 0.55, "share": 0.40, "decay": 0.60, "k_a": 1.00, "k_s": 0.40},
+    "wet": {"mu_0": 0.30, "share": 0.40, "decay": 0.20, "k_a": 0.30, "k_s": 0.10},
+}
+"""Published Polach parameter sets (friction and reduction factors only; the contact
+stiffness and half-axes keep the model's defaults, see docs/adhesion.md)."""
+
+
+@register("polach")
+@dataclass(frozen=True)
+class PolachModel(AdhesionModel):
+    """Polach's creep-force model (Wear 258 (2005) 992-1000).
+
+    Parameters
+    ----------
+    mu_0 : float
+        Maximum friction coefficient at zero slip velocity mu_0 [-] (published, dry: 0.55).
+    share : float
+        A = mu_inf / mu_0, the share of friction left at infinite slip velocity [-]
+        (published: 0.40).
+    decay : float
+        B, exponential decrease of friction with the slip velocity [s/m] (published, dry: 0.60).
+    k_a : float
+        Reduction factor in the area of adhesion k_A [-] (published, dry: 1.00).
+    k_s : float
+        Reduction factor in the area of slip k_S [-] (published, dry: 0.40).
+    contact_stiffness : float
+        C, proportionality coefficient of the contact shear stiffness [N/m^3]
+        (derived from Kalker's linear theory, docs/adhesion.md: 2.25e13 N/m^3).
+    semi_axis_a : float
+        Contact half-axis in the rolling direction a [m] at ``hertz_reference_load``
+        (reconstructed: 6 mm at 100 kN).
+    semi_axis_b : float
+        Lateral contact half-axis b [m] at ``hertz_reference_load`` (reconstructed: 5 mm).
+    hertz_reference_load : float
+        Wheel load Q_ref [N] at which a and b are given; the half-axes scale as
+        ``(Q / Q_ref)^(1/3)`` (Hertz). 0 holds them fixed.
+    """
+
+    mu_0: float = 0.55
+    share: float = 0.40
+    decay: float = 0.60
+    k_a: float = 1.00
+    k_s: float = 0.40
+    contact_stiffness: float = 2.25e13
+    semi_axis_a: float = 0.006
+    semi_axis_b: float = 0.005
+    hertz_reference_load: float = 100e3
+
+    dynamic = False
+    parameter_names = ("mu_0", "share", "decay", "k_a", "k_s", "contact_stiffness",
+                       "semi_axis_a", "semi_axis_b", "hertz_reference_load")
+    state_names = ()
+    step = polach_step
+    steady = polach_steady
+    fit = FitSpec(("mu_0", "decay", "k_a", "k_s"), (0.01, 0.0, 0.01, 0.0),
+                  (2.0, 10.0, 1.0, 1.0))
+    mu_max_parameter = "mu_0"
+
+    def __post_init__(self):
+        self._check_positive("mu_0", self.mu_0)
+        from ..validation import check_number
+
+        check_number("share", self.share, 0.0, 1.0)
+        self._check_nonnegative("decay", self.decay)
+        self._check_nonnegative("k_a", self.k_a)
+        self._check_nonnegative("k_s", self.k_s)
+        self._check_positive("contact_stiffness", self.contact_stiffness)
+        self._check_positive("semi_axis_a", self.semi_axis_a)
+        self._check_positive("semi_axis_b", self.semi_axis_b)
+        self._check_nonnegative("hertz_reference_load", self.hertz_reference_load)
+
+    @classmethod
+    def preset(cls, name, **overrides):
+        """The published parameter set ``name`` (``"dry"``, ``"wet"``) with overrides."""
+        try:
+            values = POLACH_PRESETS[name]
+        except KeyError:
+            raise ValueError(f"preset must be one of {sorted(POLACH_PRESETS)}, got "
+                             f"{name!r}") from None
+        return cls(**{**values, **overrides})
+
+    @classmethod
+    def interpolated(cls, mu_0, **overrides):
+        """Linear interpolation of the published sets in ``mu_0``, for intermediate rails.
+
+        ``A = 0.4``, ``B = 1.6 mu_0 - 0.28``, ``k_A = 2.8 mu_0 - 0.54``,
+        ``k_S = 1.2 mu_0 - 0.26``: the line through the dry (mu_0 = 0.55) and wet
+        (mu_0 = 0.30) sets, which it reproduces exactly; valid for mu_0 in
+        [0.25, 0.55] (outside it a factor would turn negative or exceed 1).
+        """
+        from ..validation import check_number
+
+        check_number("mu_0", mu_0, 0.25, 0.55)
+        return cls(**{"mu_0": mu_0, "share": 0.4, "decay": 1.6 * mu_0 - 0.28,
+                      "k_a": 2.8 * mu_0 - 0.54, "k_s": 1.2 * mu_0 - 0.26, **overrides})
+
+    @classmethod
+    def fit_starts(cls, mu_peak, slope, normal_force, fixed):
+        """Start from the published dry and wet sets scaled to the measured peak."""
+        return [[mu_peak * 1.5, 0.6, 1.0, 0.4], [mu_peak * 1.2, 0.2, 0.3, 0.1]]
