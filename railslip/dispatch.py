@@ -143,7 +143,9 @@ def compiled(template=None):
         with open(template.__file__, encoding="utf-8") as fh:
             text = fh.read() + generated
         digest = hashlib.sha1((source_digest() + key[1]).encode()).hexdigest()[:20]
-        stem = template.__name__.rsplit(".", 1)[-1]
+        # the template's full name: two templates (railslip.engine, railslip.vehicle.engine)
+        # must never share a file
+        stem = template.__name__.removeprefix("railslip.").replace(".", "_")
         name = f"railslip_{stem}_{digest}"
         path = os.path.join(_folder(), name + ".py")
         _write_once(path, text)

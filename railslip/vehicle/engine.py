@@ -1,0 +1,473 @@
+"""The vehicle's simulation loop: N braked axles, one body, a track, no speed sensor.
+
+A second engine template beside :mod:`railslip.engine` (whose quarter-model
+loop is untouched). :func:`railslip.dispatch.compiled` with
+``template=railslip.vehicle.engine`` writes this module's source followed by
+the dispatchers generated from the component registries and compiles the
+functions of :data:`KERNELS` and :data:`PARALLEL_KERNELS`; all imports are
+absolute for that reason. At each sample ``t_k = k dt``:
+
+1. the time schedule gives the mass and load factors, the rail level and the
+   reference slip; each axle's load is its static load times the schedule's
+   factor plus the pitch load transfer (from the previous step's deceleration);
+2. each axle's rail level is the track's level at that axle's track position
+   (``distance - offset``) where a patch covers it, else the schedule's, times
+   the friction-level law of the speed (Curtius-Kniffler or none);
+3. the wheel-speed sensors, then the reference-speed estimator (ideal, fastest
+   axle with deceleration limit, or accelerometer-fused) give the speed the
+   controllers see; the acceleration filter runs on the estimate;
+4. per axle: the design model (on the measured slip, from the estimate), the
+   axle's own controller instance and its actuator;
+5. per axle the adhesion model, then the coupled implicit step of body and
+   wheelsets (:func:`railslip.vehicle.plant.vehicle_plant_step`);
+6. energies and metrics; a record row every ``record_every`` samples.
+"""
+import numba
+import numpy as np
+
+from railslip._numba import kernel, parallel_kernel  # noqa: F401 (used by the generated module)
+from railslip.actuator import actuator_step
+from railslip.adhesion.curtius_kniffler import speed_law_factor
+from railslip.layouts import CONTROLLER_STATE_SLOTS, SCHEDULE, STATUS_NONFINITE, STATUS_OK, \
+    STATUS_TIMEOUT
+from railslip.measurement import acceleration_filter
+from railslip.plant import disturbance_torque
+from railslip.slip import slip_ratio
+from railslip.vehicle.layouts import AXLE, AXLE_CHANNELS, AXLE_METRICS, ESTIMATOR, TRACK, \
+    VCHANNELS, VEHICLE, VMETRICS, VRUN
+from railslip.vehicle.plant import vehicle_plant_step
+
+# The generated dispatchers; None until compiled (see railslip.dispatch).
+adhesion_step = adhesion_steady = controller_step = None
+
+KERNELS = ("_segment_v", "run_vehicle", "_one_vehicle", "vehicle_batch_serial")
+"""Functions compiled as single-threaded kernels."""
+PARALLEL_KERNELS = ("vehicle_batch_parallel",)
+"""Functions compiled with numba's parallel ``prange``."""
+
+# ---------------------------------------------------------------- layouts
+R_DT = VRUN.index("dt")
+R_TMAX = VRUN.index("max_time")
+R_VSTOP = VRUN.index("stop_speed")
+R_RECORD_EVERY = VRUN.index("record_every")
+R_LOCK = VRUN.index("lock_threshold")
+R_NOISE_DT = VRUN.index("random_force_interval")
+R_TAU_F = VRUN.index("acceleration_time_constant")
+R_DESIGN_NORMAL = VRUN.index("design_normal_force")
+R_LAW = VRUN.index("speed_law")
+R_LAW_REF = VRUN.index("speed_law_reference")
+R_PITCH_H = VRUN.index("pitch_height")
+V_MASS = VEHICLE.index("mass")
+V_RESIST = VEHICLE.index("running_resistance")
+V_SPEED0 = VEHICLE.index("initial_speed")
+V_TD_RATIO = VEHICLE.index("disturbance_ratio")
+V_TD_DECAY = VEHICLE.index("disturbance_decay")
+V_TD_FREQ = VEHICLE.index("disturbance_frequency")
+V_BGROWTH = VEHICLE.index("viscous_growth")
+X_RADIUS = AXLE.index("wheel_radius")
+X_NOMINAL = AXLE.index("nominal_radius")
+X_INERTIA = AXLE.index("wheel_inertia")
+X_B0 = AXLE.index("viscous_friction")
+X_LOAD = AXLE.index("static_load")
+X_OFFSET = AXLE.index("offset")
+X_PITCH = AXLE.index("pitch_gain")
+X_DELAY = AXLE.index("delay_steps")
+X_LAG = AXLE.index("lag_factor")
+X_MEAN = AXLE.index("lag_mean")
+X_TMAX = AXLE.index("max_torque")
+E_KIND = ESTIMATOR.index("kind")
+E_DEC = ESTIMATOR.index("deceleration_limit")
+E_ACC = ESTIMATOR.index("acceleration_limit")
+E_TAU_UP = ESTIMATOR.index("time_constant_up")
+E_TAU_DOWN = ESTIMATOR.index("time_constant_down")
+E_BIAS = ESTIMATOR.index("accelerometer_bias")
+T_START = TRACK.index("start")
+T_END = TRACK.index("end")
+T_LEVEL = TRACK.index("level")
+S_TIME = SCHEDULE.index("time")
+S_MASS = SCHEDULE.index("mass")
+S_NORMAL = SCHEDULE.index("normal_force")
+S_LEVEL = SCHEDULE.index("rail_level")
+S_SLIPREF = SCHEDULE.index("slip_ref")
+S_CTRL_LEVEL = SCHEDULE.index("controller_rail_level")
+C_TIME = VCHANNELS.index("time_s")
+C_SPEED = VCHANNELS.index("speed_m_s")
+C_VEST = VCHANNELS.index("speed_estimate_m_s")
+C_VERR = VCHANNELS.index("speed_estimate_error_m_s")
+C_ACCEL = VCHANNELS.index("acceleration_estimate_m_s2")
+C_DISTANCE = VCHANNELS.index("distance_m")
+C_MASS = VCHANNELS.index("mass_kg")
+NV = VCHANNELS.size
+N_AXLE_METRICS = AXLE_METRICS.size
+NA = AXLE_CHANNELS.size
+A_WHEEL = AXLE_CHANNELS.index("wheel_speed_rad_s")
+A_SLIP = AXLE_CHANNELS.index("slip_ratio")
+A_SLIPREF = AXLE_CHANNELS.index("slip_ratio_ref")
+A_TORQUE = AXLE_CHANNELS.index("brake_torque_Nm")
+A_COMMAND = AXLE_CHANNELS.index("brake_command_Nm")
+A_FORCE = AXLE_CHANNELS.index("adhesion_force_N")
+A_MU = AXLE_CHANNELS.index("adhesion_coefficient")
+A_NORMAL = AXLE_CHANNELS.index("normal_force_N")
+A_LEVEL = AXLE_CHANNELS.index("rail_level")
+A_POS = AXLE_CHANNELS.index("track_position_m")
+A_SLIDING = AXLE_CHANNELS.index("sliding_variable")
+M_STOPPED = VMETRICS.index("stopped")
+M_TIME = VMETRICS.index("braking_time_s")
+M_DISTANCE = VMETRICS.index("braking_distance_m")
+M_WORK = VMETRICS.index("brake_work_J")
+M_CONTACT = VMETRICS.index("contact_work_J")
+M_RESIST = VMETRICS.index("resistance_work_J")
+M_VISCOUS = VMETRICS.index("viscous_work_J")
+M_DISTURB = VMETRICS.index("disturbance_work_J")
+M_RANDOM = VMETRICS.index("random_work_J")
+M_KE0 = VMETRICS.index("initial_kinetic_energy_J")
+M_KE1 = VMETRICS.index("final_kinetic_energy_J")
+M_MASS_E = VMETRICS.index("mass_change_energy_J")
+M_EMAX = VMETRICS.index("estimator_max_error_m_s")
+M_ERMS = VMETRICS.index("estimator_rms_error_m_s")
+M_END = VMETRICS.index("end_time_s")
+M_STEPS = VMETRICS.index("steps")
+M_STATUS = VMETRICS.index("status")
+Q_PEAK = AXLE_METRICS.index("peak_slip_ratio")
+Q_MAE = AXLE_METRICS.index("slip_mae")
+Q_LOCKS = AXLE_METRICS.index("wheel_lock_events")
+Q_WORK = AXLE_METRICS.index("brake_work_J")
+Q_CONTACT = AXLE_METRICS.index("contact_work_J")
+Q_MU = AXLE_METRICS.index("mean_adhesion_coefficient")
+Q_LEVEL = AXLE_METRICS.index("mean_rail_level")
+
+
+def _segment_v(schedule, t, current):
+    """Index of the schedule row in force at time ``t`` (rows sorted by start time)."""
+    i = current
+    while i + 1 < schedule.shape[0] and schedule[i + 1, S_TIME] <= t + 1e-12:
+        i += 1
+    return i
+
+
+def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, wheel_noise,
+                speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p,
+                record, metrics, axle_metrics):
+    """Simulate one braking run of the vehicle; fill the outputs; return rows recorded.
+
+    Packed arrays follow :mod:`railslip.vehicle.layouts`: ``axle_p`` ``(n, AXLE)``,
+    ``track`` ``(m, TRACK)`` sorted and disjoint, ``noise`` ``(n, K)`` random
+    adhesion force per axle, ``wheel_noise`` ``(n, steps)`` or ``(n, 0)``,
+    ``speed_noise`` and ``accel_noise`` per sample (or empty), ``ctrl_p``
+    ``(n, P)`` one controller instance per axle. ``record`` is ``(rows, NV + n NA)``.
+    """
+    n = axle_p.shape[0]
+    dt = run_p[R_DT]
+    t_max = run_p[R_TMAX]
+    v_stop = run_p[R_VSTOP]
+    rec_every = int(run_p[R_RECORD_EVERY])
+    lock_threshold = run_p[R_LOCK]
+    noise_dt = run_p[R_NOISE_DT]
+    tau_f = run_p[R_TAU_F]
+    design_normal = run_p[R_DESIGN_NORMAL]
+    law = int(run_p[R_LAW])
+    law_ref = run_p[R_LAW_REF]
+    pitch_h = run_p[R_PITCH_H]
+    mass0 = veh_p[V_MASS]
+    est_kind = int(est_p[E_KIND])
+
+    v = veh_p[V_SPEED0]
+    w = np.empty(n)
+    radius = np.empty(n)
+    nominal = np.empty(n)
+    inertia = np.empty(n)
+    viscous = np.empty(n)
+    max_delay = 0
+    for i in range(n):
+        radius[i] = axle_p[i, X_RADIUS]
+        nominal[i] = axle_p[i, X_NOMINAL]
+        inertia[i] = axle_p[i, X_INERTIA]
+        w[i] = v / radius[i]
+        d = int(axle_p[i, X_DELAY])
+        if d > max_delay:
+            max_delay = d
+    ke0 = 0.5 * mass0 * v * v
+    for i in range(n):
+        ke0 += 0.5 * inertia[i] * w[i] * w[i]
+
+    z = np.zeros(n)
+    design_z = np.zeros(n)
+    act_buffer = np.zeros((n, max_delay + 1))
+    act_state = np.zeros((n, 1))
+    ctrl_state = np.zeros((n, CONTROLLER_STATE_SLOTS))
+    filt_state = np.zeros(1)
+    normal = np.empty(n)
+    level = np.empty(n)
+    w_m = np.empty(n)
+    torque = np.empty(n)
+    command = np.empty(n)
+    s_var = np.empty(n)
+    t_dist = np.empty(n)
+    f_rand = np.zeros(n)
+    mu_star = np.empty(n)
+    dmu = np.empty(n)
+    dz = np.empty(n)
+    z_t = np.empty(n)
+    lam = np.empty(n)
+    w_new = np.empty(n)
+    dsig = np.empty(n)
+    f_adh = np.empty(n)
+    locked_work = np.zeros(n, dtype=np.bool_)
+    wheel_locked = np.zeros(n, dtype=np.bool_)
+    pointer = np.zeros(n, dtype=np.int64)
+    for q in range(N_AXLE_METRICS):
+        for i in range(n):
+            axle_metrics[i, q] = 0.0
+
+    distance = 0.0
+    work_brake = work_contact = work_resist = work_visc = work_dist = work_rand = 0.0
+    err_max = 0.0
+    mass_energy = 0.0
+    mass_prev = mass0
+    err_sq = 0.0
+    stopped = False
+    status = STATUS_OK
+    t_end = 0.0
+    decel_prev = 0.0
+    accel_true_prev = 0.0
+    v_est = v
+    seg = 0
+    rows = 0
+    max_rows = record.shape[0]
+    n_steps = int(np.ceil(t_max / dt - 1e-9))
+    mass_ref = schedule[0, S_MASS]
+    normal_ref = schedule[0, S_NORMAL]
+    k = 0
+    for k in range(n_steps):
+        t = k * dt
+        seg = _segment_v(schedule, t, seg)
+        mass = mass0 * schedule[seg, S_MASS] / mass_ref
+        if k > 0 and mass != mass_prev:  # a mass event at speed v changes the kinetic energy
+            mass_energy += 0.5 * (mass - mass_prev) * v * v
+        mass_prev = mass
+        load_factor = schedule[seg, S_NORMAL] / normal_ref
+        sched_level = schedule[seg, S_LEVEL]
+        lam_ref = schedule[seg, S_SLIPREF]
+        ctrl_level = schedule[seg, S_CTRL_LEVEL]
+        growth = np.exp(veh_p[V_BGROWTH] * t)
+        law_factor = speed_law_factor(law, law_ref, v)
+
+        # 1-2. loads and the rail level each axle sees
+        for i in range(n):
+            viscous[i] = axle_p[i, X_B0] * growth
+            nf = axle_p[i, X_LOAD] * load_factor + axle_p[i, X_PITCH] * mass * decel_prev \
+                * pitch_h
+            normal[i] = nf if nf > 0.0 else 0.0
+            pos = distance - axle_p[i, X_OFFSET]
+            p = pointer[i]
+            while p < track.shape[0] and track[p, T_END] <= pos:
+                p += 1
+            pointer[i] = p
+            lev = sched_level
+            if p < track.shape[0] and track[p, T_START] <= pos:
+                lev = track[p, T_LEVEL]
+            level[i] = lev * law_factor
+
+        # 3. sensors and the reference-speed estimator
+        v_fast = 0.0
+        for i in range(n):
+            w_m[i] = w[i] + (wheel_noise[i, k] if wheel_noise.shape[1] > 0 else 0.0)
+            lin = nominal[i] * w_m[i]
+            if i == 0 or lin > v_fast:
+                v_fast = lin
+        if est_kind == 0:
+            v_est = v + (speed_noise[k] if speed_noise.size > 0 else 0.0)
+        elif k == 0:
+            v_est = v_fast
+        elif est_kind == 1:
+            lo = v_est - est_p[E_DEC] * dt
+            hi = v_est + est_p[E_ACC] * dt
+            v_est = v_fast if v_fast > lo else lo
+            if v_est > hi:
+                v_est = hi
+        else:
+            a_meas = accel_true_prev + est_p[E_BIAS] + (accel_noise[k] if accel_noise.size > 0
+                                                        else 0.0)
+            v_pred = v_est + a_meas * dt
+            tau = est_p[E_TAU_UP] if v_fast > v_pred else est_p[E_TAU_DOWN]
+            v_est = v_pred + -np.expm1(-dt / tau) * (v_fast - v_pred)
+        if k == 0:
+            filt_state[0] = v_est
+        if tau_f > 0.0:
+            accel = acceleration_filter(filt_state, v_est, tau_f, dt)
+        else:
+            accel = accel_true_prev
+        err = v_est - v
+        if abs(err) > err_max:
+            err_max = abs(err)
+        err_sq += dt * err * err
+
+        # 4. per axle: design model, controller, actuator
+        for i in range(n):
+            if ctrl_adh_kind >= 0:
+                wl_m = nominal[i] * w_m[i]
+                design_z[i], design_mu, _, _ = adhesion_step(
+                    ctrl_adh_kind, ctrl_adh_p, design_z[i], v_est - wl_m, wl_m, v_est,
+                    design_normal, ctrl_level, dt)
+            else:
+                design_mu = np.nan
+            command[i], s_var[i], _ = controller_step(
+                ctrl_kind, ctrl_p[i], ctrl_state[i], design_mu, dt, v_est, w_m[i], accel,
+                lam_ref, ctrl_level, nominal[i], axle_p[i, X_TMAX])
+            d = int(axle_p[i, X_DELAY])
+            torque[i] = actuator_step(act_buffer[i, :d + 1], k, act_state[i], command[i],
+                                      axle_p[i, X_TMAX], axle_p[i, X_LAG], axle_p[i, X_MEAN])
+            t_dist[i] = disturbance_torque(veh_p[V_TD_RATIO], veh_p[V_TD_DECAY],
+                                           veh_p[V_TD_FREQ], t, torque[i])
+
+        # 5. adhesion per axle and the coupled plant step
+        j = int(t / noise_dt + 1e-9)
+        for i in range(n):
+            f_rand[i] = noise[i, j] if j < noise.shape[1] else 0.0
+            wheel_linear = radius[i] * w[i]
+            sigma = v - wheel_linear
+            z_t[i] = z[i]
+            z_n, mu_star[i], dmu[i], dz[i] = adhesion_step(adh_kind, adh_p, z[i], sigma,
+                                                           wheel_linear, v, normal[i],
+                                                           level[i], dt)
+            z[i] = z_n
+            lam[i] = slip_ratio(v, wheel_linear)
+        f_res = veh_p[V_RESIST] * v * v
+        v_new = vehicle_plant_step(v, w, mass, inertia, radius, viscous, normal, mu_star, dmu,
+                                   f_rand, f_res, torque, t_dist, dt, locked_work, w_new, dsig,
+                                   f_adh)
+        for i in range(n):
+            z[i] = z[i] + dz[i] * dsig[i]
+
+        if rows < max_rows and k % rec_every == 0:
+            r_ = record[rows]
+            r_[C_TIME] = t
+            r_[C_SPEED] = v
+            r_[C_VEST] = v_est
+            r_[C_VERR] = err
+            r_[C_ACCEL] = accel
+            r_[C_DISTANCE] = distance
+            r_[C_MASS] = mass
+            for i in range(n):
+                b = NV + i * NA
+                r_[b + A_WHEEL] = w[i]
+                r_[b + A_SLIP] = lam[i]
+                r_[b + A_SLIPREF] = lam_ref
+                r_[b + A_TORQUE] = torque[i]
+                r_[b + A_COMMAND] = command[i]
+                r_[b + A_FORCE] = f_adh[i] + f_rand[i]
+                r_[b + A_MU] = f_adh[i] / normal[i] if normal[i] > 0.0 else 0.0
+                r_[b + A_NORMAL] = normal[i]
+                r_[b + A_LEVEL] = level[i]
+                r_[b + A_POS] = distance - axle_p[i, X_OFFSET]
+                r_[b + A_SLIDING] = s_var[i]
+            rows += 1
+
+        # 6. energies (whole steps, trapezoidal in the speeds: the discrete balance is
+        # exact while no wheel locks) and metrics (the last step up to the stop crossing)
+        v_mean = 0.5 * (v + v_new)
+        work_resist += dt * f_res * v_mean
+        frac = 1.0
+        if v_new <= v_stop:
+            frac = (v - v_stop) / (v - v_new) if v > v_new else 0.0
+            stopped = True
+        h = frac * dt
+        for i in range(n):
+            w_mean = 0.5 * (w[i] + w_new[i])
+            sig_mean = v_mean - radius[i] * w_mean
+            wb = dt * torque[i] * w_mean
+            wc = dt * f_adh[i] * sig_mean
+            work_brake += wb
+            work_contact += wc
+            work_rand += dt * f_rand[i] * sig_mean
+            work_visc += dt * viscous[i] * w_new[i] * w_mean
+            work_dist += dt * t_dist[i] * w_mean
+            axle_metrics[i, Q_WORK] += wb
+            axle_metrics[i, Q_CONTACT] += wc
+            axle_metrics[i, Q_MAE] += h * abs(lam[i] - lam_ref)
+            axle_metrics[i, Q_MU] += h * (f_adh[i] / normal[i] if normal[i] > 0.0 else 0.0)
+            axle_metrics[i, Q_LEVEL] += h * level[i]
+            if lam[i] > axle_metrics[i, Q_PEAK]:
+                axle_metrics[i, Q_PEAK] = lam[i]
+            if not wheel_locked[i] and lam[i] >= lock_threshold:
+                axle_metrics[i, Q_LOCKS] += 1.0
+                wheel_locked[i] = True
+            elif wheel_locked[i] and lam[i] < 0.9 * lock_threshold:
+                wheel_locked[i] = False
+        distance += h * (v + (v + frac * (v_new - v))) * 0.5
+        accel_true_prev = (v_new - v) / dt
+        decel_prev = -accel_true_prev
+        v = v_new
+        finite = np.isfinite(v)
+        for i in range(n):
+            w[i] = w_new[i]
+            finite = finite and np.isfinite(w[i]) and np.isfinite(z[i]) \
+                and np.isfinite(mu_star[i]) and np.isfinite(command[i])
+        t_end = t + h
+        if not finite:
+            status = STATUS_NONFINITE
+            break
+        if stopped:
+            break
+    if not stopped and status == STATUS_OK:
+        status = STATUS_TIMEOUT
+    ke1 = 0.5 * mass_prev * v * v
+    for i in range(n):
+        ke1 += 0.5 * inertia[i] * w[i] * w[i]
+    metrics[M_STOPPED] = 1.0 if stopped else 0.0
+    metrics[M_TIME] = t_end if stopped else np.nan
+    metrics[M_DISTANCE] = distance if stopped else np.nan
+    metrics[M_WORK] = work_brake
+    metrics[M_CONTACT] = work_contact
+    metrics[M_RESIST] = work_resist
+    metrics[M_VISCOUS] = work_visc
+    metrics[M_DISTURB] = work_dist
+    metrics[M_RANDOM] = work_rand
+    metrics[M_KE0] = ke0
+    metrics[M_KE1] = ke1
+    metrics[M_MASS_E] = mass_energy
+    metrics[M_EMAX] = err_max
+    metrics[M_ERMS] = np.sqrt(err_sq / ((k + 1) * dt))
+    metrics[M_END] = t_end
+    metrics[M_STEPS] = k + 1
+    metrics[M_STATUS] = status
+    for i in range(n):
+        if t_end > 0.0:
+            axle_metrics[i, Q_MAE] /= t_end
+            axle_metrics[i, Q_MU] /= t_end
+            axle_metrics[i, Q_LEVEL] /= t_end
+    return rows
+
+
+# ---------------------------------------------------------------- batches
+# railslip.vehicle.simulation.run_vehicle_batch stacks the runs' inputs, padded to
+# common shapes (padding never acts: schedule rows start at +inf, track patches
+# start at +inf, noise pads are zeros); one run per iteration.
+
+def _one_vehicle(r, run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, wheel_noise,
+                 speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p,
+                 record, metrics, axle_metrics, rows):
+    rows[r] = run_vehicle(run_p[r], veh_p[r], axle_p[r], track[r], schedule[r], adh_kind[r],
+                          adh_p[r], noise[r], wheel_noise[r], speed_noise[r], accel_noise[r],
+                          est_p[r], ctrl_kind[r], ctrl_p[r], ctrl_adh_kind[r], ctrl_adh_p[r],
+                          record[r], metrics[r], axle_metrics[r])
+
+
+def vehicle_batch_parallel(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
+                           wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p,
+                           ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics, rows):
+    """All runs of a vehicle batch, one per ``prange`` iteration."""
+    for r in numba.prange(run_p.shape[0]):
+        _one_vehicle(r, run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
+                     wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p,
+                     ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics, rows)
+
+
+def vehicle_batch_serial(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
+                         wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p,
+                         ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics, rows):
+    """All runs of a vehicle batch in the calling thread."""
+    for r in range(run_p.shape[0]):
+        _one_vehicle(r, run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
+                     wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p,
+                     ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics, rows)

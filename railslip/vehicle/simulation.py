@@ -1,0 +1,253 @@
+"""Run a :class:`~railslip.vehicle.model.VehicleScenario`: pack, run the compiled loop, wrap."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..components import ADHESION_MODELS, CONTROLLERS
+from ..layouts import STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from ..plant import Vehicle
+from ..simulation import _check_registered
+from .layouts import AXLE, AXLE_CHANNELS, AXLE_METRICS, ESTIMATOR, VCHANNELS, VEHICLE, \
+    VMETRICS, VRUN
+
+_MESSAGES = {STATUS_OK: "stopped at the stop speed",
+             STATUS_NONFINITE: "a state became NaN or infinite",
+             STATUS_TIMEOUT: "max_time reached before the stop speed"}
+
+
+def _engine():
+    from ..dispatch import compiled
+    from . import engine
+
+    return compiled(template=engine)
+
+
+def vehicle_inputs(vs, record=True):
+    """The compiled loop's inputs in its argument order (without the outputs), and rows."""
+    sc = vs.base
+    ctrl = sc.controller
+    _check_registered(sc.adhesion, ADHESION_MODELS, "adhesion")
+    _check_registered(ctrl, CONTROLLERS, "controller")
+    design = ctrl.design_model if ctrl.uses_design_mu else None
+    if design is not None:
+        _check_registered(design, ADHESION_MODELS, "controller.design_model")
+    n = vs.vehicle.axle_count
+    dt = float(sc.dt)
+    rec_every = max(1, int(round(sc.record_interval / dt))) if sc.record_interval > 0 else 1
+    law, law_ref = vs.track.speed_law.code()
+    axles = [vs.axle_values(i) for i in range(n)]
+    normal0 = axles[0]["static_load"]
+    run_p = VRUN.pack({"dt": dt, "max_time": sc.max_time, "stop_speed": sc.stop_speed,
+                       "record_every": rec_every, "lock_threshold": sc.lock_threshold,
+                       "random_force_interval": sc.random_force_interval,
+                       "acceleration_time_constant": sc.sensors.acceleration_time_constant,
+                       "design_normal_force": ctrl.design_normal_force(normal0),
+                       "speed_law": law, "speed_law_reference": law_ref,
+                       "pitch_height": vs.vehicle.pitch_height})
+    veh_p = VEHICLE.pack({"mass": vs.vehicle.mass,
+                          "running_resistance": vs.vehicle.running_resistance,
+                          "initial_speed": sc.initial_speed,
+                          "disturbance_ratio": sc.disturbance.ratio,
+                          "disturbance_decay": sc.disturbance.decay,
+                          "disturbance_frequency": sc.disturbance.frequency,
+                          "viscous_growth": sc.vehicle.viscous_growth})
+    gains = vs.vehicle.pitch_gains()
+    axle_rows, ctrl_rows = [], []
+    for i, a in enumerate(axles):
+        act = a["actuator"]
+        lag_f, lag_m = act.lag_factors(dt)
+        axle_rows.append(AXLE.pack({
+            "wheel_radius": a["wheel_radius"], "nominal_radius": a["nominal_radius"],
+            "wheel_inertia": a["wheel_inertia"], "viscous_friction": a["viscous_friction"],
+            "static_load": a["static_load"], "offset": a["offset"], "pitch_gain": gains[i],
+            "delay_steps": act.delay_steps(dt), "lag_factor": lag_f, "lag_mean": lag_m,
+            "max_torque": act.max_torque}))
+        # each axle's controller instance is designed for its own share of the vehicle
+        quarter = Vehicle(mass=vs.vehicle.mass / n, wheel_radius=a["nominal_radius"],
+                          wheel_inertia=a["wheel_inertia"],
+                          viscous_friction=a["viscous_friction"],
+                          viscous_growth=sc.vehicle.viscous_growth,
+                          running_resistance=vs.vehicle.running_resistance / n)
+        ctrl_rows.append(ctrl.parameters(quarter, a["static_load"]))
+    axle_p = np.array(axle_rows)
+    ctrl_p = np.array(ctrl_rows)
+    track = vs.track.rows(sc.rail_levels)
+    schedule = sc.schedule()
+    seeds = np.random.SeedSequence(int(sc.seed)).spawn(5)
+    n_noise = int(np.ceil(sc.max_time / sc.random_force_interval)) + 1
+    n_steps = int(np.ceil(sc.max_time / dt - 1e-9))
+    rng = np.random.default_rng
+    noise = (rng(seeds[0]).normal(0.0, sc.random_force_std, (n, n_noise))
+             if sc.random_force_std > 0 else np.zeros((n, 0)))
+    wheel_noise = (rng(seeds[1]).normal(0.0, sc.sensors.wheel_speed_noise, (n, n_steps))
+                   if sc.sensors.wheel_speed_noise > 0 else np.zeros((n, 0)))
+    speed_noise = (rng(seeds[2]).normal(0.0, sc.sensors.speed_noise, n_steps)
+                   if sc.sensors.speed_noise > 0 else np.zeros(0))
+    est = vs.estimator
+    accel_noise = (rng(seeds[3]).normal(0.0, est.accelerometer_noise, n_steps)
+                   if est.accelerometer_noise > 0 else np.zeros(0))
+    est_p = ESTIMATOR.pack({"kind": est.code, "deceleration_limit": est.deceleration_limit,
+                            "acceleration_limit": est.acceleration_limit,
+                            "time_constant_up": est.time_constant_up,
+                            "time_constant_down": est.time_constant_down,
+                            "accelerometer_bias": est.accelerometer_bias})
+    rows = (n_steps // rec_every + 1) if record else 0
+    return (run_p, veh_p, axle_p, track, schedule, sc.adhesion.kind, sc.adhesion.parameters(),
+            noise, wheel_noise, speed_noise, accel_noise, est_p, ctrl.kind, ctrl_p,
+            design.kind if design is not None else -1,
+            design.parameters() if design is not None else np.zeros(0)), rows
+
+
+@dataclass
+class VehicleResult:
+    """Outcome of one vehicle run.
+
+    Attributes
+    ----------
+    scenario : VehicleScenario
+    metrics : dict
+        The vehicle's metrics (:data:`~railslip.vehicle.layouts.VMETRICS`), with
+        ``energy_balance_error_J``: initial minus final kinetic energy minus
+        everything dissipated (brake, contact, running resistance, viscous,
+        disturbance, random force), with the kinetic energy mass events add.
+    axle_metrics : list of dict
+        Per axle (leading first), :data:`~railslip.vehicle.layouts.AXLE_METRICS`.
+    series : dict
+        Vehicle channels by name, and ``axles``: per channel an array
+        ``(samples, axles)``.
+    """
+
+    scenario: object
+    metrics: dict
+    axle_metrics: list
+    series: dict = field(default_factory=dict)
+    success: bool = True
+    message: str = ""
+
+    @classmethod
+    def from_kernel(cls, scenario, data, metrics, axle_metrics):
+        status = int(metrics[VMETRICS.index("status")])
+        m = {name: float(metrics[i]) for i, name in enumerate(VMETRICS)}
+        m["stopped"] = bool(m["stopped"])
+        m["steps"] = int(m["steps"])
+        m["status"] = status
+        m["energy_balance_error_J"] = (m["initial_kinetic_energy_J"] + m["mass_change_energy_J"]
+                                       - m["final_kinetic_energy_J"]
+                                       - m["brake_work_J"] - m["contact_work_J"]
+                                       - m["random_work_J"] - m["resistance_work_J"]
+                                       - m["viscous_work_J"] - m["disturbance_work_J"])
+        n = axle_metrics.shape[0]
+        axles = [{name: float(axle_metrics[i, q]) for q, name in enumerate(AXLE_METRICS)}
+                 for i in range(n)]
+        for a in axles:
+            a["wheel_lock_events"] = int(a["wheel_lock_events"])
+        series = {name: data[:, i].copy() for i, name in enumerate(VCHANNELS)}
+        base = VCHANNELS.size
+        series["axles"] = {name: data[:, base + q::AXLE_CHANNELS.size][:, :n].copy()
+                           for q, name in enumerate(AXLE_CHANNELS)}
+        return cls(scenario, m, axles, series, status == STATUS_OK, _MESSAGES[status])
+
+    @property
+    def time(self):
+        return self.series["time_s"]
+
+    @property
+    def axle_count(self):
+        return len(self.axle_metrics)
+
+    def to_pandas(self):
+        """Time series as a DataFrame indexed by time [s] with two column levels:
+        ``(channel, axle)``; vehicle channels have axle ``"vehicle"``, axle channels
+        ``"axle1"``... (leading first)."""
+        import pandas as pd
+
+        cols = {}
+        for name in VCHANNELS:
+            cols[(name, "vehicle")] = self.series[name]
+        cols[("speed_kmh", "vehicle")] = self.series["speed_m_s"] * 3.6
+        cols[("speed_estimate_kmh", "vehicle")] = self.series["speed_estimate_m_s"] * 3.6
+        radius = np.array([self.scenario.axle_values(i)["wheel_radius"]
+                           for i in range(self.axle_count)])
+        for name, arr in self.series["axles"].items():
+            for i in range(self.axle_count):
+                cols[(name, f"axle{i + 1}")] = arr[:, i]
+        for i in range(self.axle_count):
+            cols[("wheel_speed_kmh", f"axle{i + 1}")] = \
+                self.series["axles"]["wheel_speed_rad_s"][:, i] * radius[i] * 3.6
+        df = pd.DataFrame(cols)
+        df.columns = pd.MultiIndex.from_tuples(df.columns, names=["channel", "axle"])
+        df.index = pd.Index(self.series["time_s"], name="time_s")
+        return df
+
+    def to_csv(self, path):
+        """Write the time series, one column per channel and axle (``channel[axleN]``)."""
+        df = self.to_pandas()
+        df.columns = [c if a == "vehicle" else f"{c}[{a}]" for c, a in df.columns]
+        df.to_csv(path, index=False, float_format="%.6g")
+
+    def plot(self):
+        """Per-axle slip and speed, the estimate against the truth, the adhesion seen."""
+        from .plotting import plot_vehicle
+
+        return plot_vehicle(self)
+
+    def summary(self):
+        m = self.metrics
+        return (f"{self.scenario.name}: {self.axle_count} axles, distance "
+                f"{m['braking_distance_m']:.1f} m, time {m['braking_time_s']:.2f} s, "
+                f"speed-estimate error max {m['estimator_max_error_m_s'] * 3.6:.2f} km/h, "
+                f"{self.message}")
+
+
+def simulate_vehicle(scenario, record=True):
+    """Simulate one braking run of a vehicle (a :class:`VehicleScenario`)."""
+    inputs, rows = vehicle_inputs(scenario, record)
+    n = scenario.vehicle.axle_count
+    data = np.zeros((rows, VCHANNELS.size + n * AXLE_CHANNELS.size))
+    metrics = np.zeros(VMETRICS.size)
+    axle_metrics = np.zeros((n, AXLE_METRICS.size))
+    got = _engine().run_vehicle(*inputs, data, metrics, axle_metrics)
+    return VehicleResult.from_kernel(scenario, data[:got], metrics, axle_metrics)
+
+
+def _pad(arrays, fill=0.0):
+    """Stack arrays of equal rank, padded at the end of every axis with ``fill``."""
+    shape = tuple(max(a.shape[d] for a in arrays) for d in range(arrays[0].ndim))
+    out = np.full((len(arrays),) + shape, fill, dtype=float)
+    for r, a in enumerate(arrays):
+        out[(r,) + tuple(slice(0, s) for s in a.shape)] = a
+    return out
+
+
+def run_vehicle_batch(scenarios, parallel=True):
+    """Metrics of many vehicle runs in one compiled call (no time series).
+
+    Every scenario must have the same number of axles. Returns
+    ``(metrics (R, VMETRICS), axle_metrics (R, n, AXLE_METRICS))``; each run is the
+    same computation as :func:`simulate_vehicle` (padding never acts).
+    """
+    scenarios = list(scenarios)
+    counts = {s.vehicle.axle_count for s in scenarios}
+    if len(counts) != 1:
+        raise ValueError(f"run_vehicle_batch: every scenario needs the same axle count, got "
+                         f"{sorted(counts)}")
+    n = counts.pop()
+    ins = [vehicle_inputs(s, record=False)[0] for s in scenarios]
+    col = list(zip(*ins))
+    sched = [np.vstack([s, np.full((1, s.shape[1]), np.inf)]) for s in col[4]]
+    track = [np.vstack([t, [[np.inf, np.inf, 1.0]]]) for t in col[3]]
+    args = (np.array(col[0]), np.array(col[1]), np.array(col[2]), _pad(track, np.inf),
+            _pad(sched, np.inf), np.array(col[5], dtype=np.int64), _pad(list(col[6])),
+            _pad(list(col[7])), _pad(list(col[8])), _pad(list(col[9])), _pad(list(col[10])),
+            np.array(col[11]), np.array(col[12], dtype=np.int64), _pad(list(col[13])),
+            np.array(col[14], dtype=np.int64), _pad([np.atleast_1d(c) for c in col[15]]))
+    # empty noise arrays must stay empty (size 0 means no noise), not zero-padded
+    R = len(scenarios)
+    record = np.zeros((R, 0, VCHANNELS.size + n * AXLE_CHANNELS.size))
+    metrics = np.zeros((R, VMETRICS.size))
+    axle_metrics = np.zeros((R, n, AXLE_METRICS.size))
+    rows = np.zeros(R, dtype=np.int64)
+    eng = _engine()
+    fn = eng.vehicle_batch_parallel if parallel else eng.vehicle_batch_serial
+    fn(*args, record, metrics, axle_metrics, rows)
+    return metrics, axle_metrics
