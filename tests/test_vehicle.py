@@ -1,0 +1,218 @@
+"""The N-axle vehicle (issue 9): the quarter model as its special case, energy, track,
+estimators, load transfer, convergence in dt, batch."""
+import numpy as np
+import pytest
+
+from railslip import get_scenario, simulate
+from railslip.adhesion.curtius_kniffler import SpeedLaw, curtius_kniffler
+from railslip.units import GRAVITY
+from railslip.vehicle import (Axle, Estimator, Patch, RailVehicle, Track, VehicleScenario,
+                              get_vehicle_scenario, run_vehicle_batch, simulate_vehicle)
+
+
+@pytest.fixture(scope="module")
+def quarter():
+    return get_scenario("paper-section7", controller="pi", design_model="beam")
+
+
+def _decel(series_speed, dt):
+    return -np.diff(series_speed) / dt
+
+
+def test_four_identical_axles_decelerate_as_the_quarter_model(quarter):
+    """4 identical axles, no track variation, 4x mass and resistance, each axle the
+    quarter's load: the vehicle's deceleration is the quarter model's to 1e-9."""
+    q = quarter.replace(random_force_std=0.0, max_time=70.0)
+    rq = simulate(q)
+    rv = simulate_vehicle(VehicleScenario.from_quarter(q, 4, estimator=Estimator("ideal")))
+    aq, av = _decel(rq.series["speed_m_s"], q.dt), _decel(rv.series["speed_m_s"], q.dt)
+    assert aq.size == av.size > 50000
+    assert np.max(np.abs(av - aq)) <= 1e-9 * np.max(np.abs(aq))
+    for i in range(4):
+        np.testing.assert_allclose(rv.series["axles"]["wheel_speed_rad_s"][:, i],
+                                   rq.series["wheel_speed_rad_s"], rtol=0, atol=1e-9)
+    assert rv.metrics["braking_distance_m"] == pytest.approx(
+        rq.metrics["braking_distance_m"], rel=1e-9)
+
+
+def test_one_axle_vehicle_is_the_quarter_model_with_its_random_force(quarter):
+    """The paper's full Section 7 case (random force, mass event, wet rail) as a one-axle
+    vehicle: the same run to rounding."""
+    rq = simulate(quarter)
+    rv = simulate_vehicle(VehicleScenario.from_quarter(quarter, 1,
+                                                       estimator=Estimator("ideal")))
+    np.testing.assert_allclose(rv.series["speed_m_s"], rq.series["speed_m_s"], rtol=0,
+                               atol=1e-9)
+    assert rv.metrics["braking_time_s"] == pytest.approx(rq.metrics["braking_time_s"],
+                                                         rel=1e-9)
+    # the vehicle's energies count whole steps (an exact balance), the quarter model's
+    # the last step only to the stop crossing: they differ by that part of one step
+    assert rv.axle_metrics[0]["brake_work_J"] == pytest.approx(rq.metrics["brake_work_J"],
+                                                               rel=1e-5)
+
+
+@pytest.mark.parametrize("name", ["paper-vehicle", "all-axle-slide"])
+def test_energy_balance_over_the_vehicle(name):
+    """Kinetic energy lost (plus what the mass event adds) = brake + contact + running
+    resistance + viscous + disturbance + random-force work, to 1e-6."""
+    r = simulate_vehicle(get_vehicle_scenario(name))
+    m = r.metrics
+    assert m["stopped"]
+    assert abs(m["energy_balance_error_J"]) < 1e-6 * m["initial_kinetic_energy_J"]
+    assert m["brake_work_J"] > 0.5 * m["initial_kinetic_energy_J"]
+    assert m["contact_work_J"] > 0 and m["resistance_work_J"] > 0
+
+
+def test_wheel_diameter_mismatch_is_seen_by_the_estimator(quarter):
+    """Axle 3's wheel is worn 1 % below the nominal radius the WSP assumes: it turns 1 %
+    faster, so the fastest-axle estimate reads 1 % high while the wheels roll."""
+    base = VehicleScenario.from_quarter(quarter, 4)
+    axles = list(base.vehicle.axles)
+    axles[2] = Axle(offset=axles[2].offset, static_load=axles[2].static_load,
+                    wheel_radius=0.99 * 0.43, nominal_radius=0.43)
+    vs = base.replace(vehicle=RailVehicle(mass=base.vehicle.mass,
+                                          running_resistance=base.vehicle.running_resistance,
+                                          axles=tuple(axles)), max_time=1.0)
+    r = simulate_vehicle(vs)
+    t = r.time
+    i = np.searchsorted(t, 0.1)  # before the brake acts (0.15 s dead time)
+    err = r.series["speed_estimate_error_m_s"][i]
+    v = r.series["speed_m_s"][i]
+    w3 = r.series["axles"]["wheel_speed_rad_s"][i, 2]
+    assert err == pytest.approx(0.43 * w3 - v, rel=1e-9)  # axle 3 is the fastest
+    assert err == pytest.approx(v * (1 / 0.99 - 1), rel=0.1)  # ~1 % high (plus creep)
+    ideal = simulate_vehicle(vs.replace(estimator=Estimator("ideal")))
+    assert ideal.metrics["estimator_max_error_m_s"] == 0.0
+    matched = simulate_vehicle(vs.replace(vehicle=base.vehicle))
+    # matched wheels: only the creep of wheels dragging the body against its resistance
+    assert abs(matched.series["speed_estimate_error_m_s"][i]) < 0.1 * err
+
+
+def test_each_axle_sees_the_track_where_it_is(quarter):
+    """A wet patch from 100 m to 130 m: each axle's rail level is the wet level exactly
+    while its own track position is inside the patch."""
+    vs = VehicleScenario.from_quarter(quarter.replace(events=()), 4,
+                                      track=Track((Patch(100.0, 130.0, "wet"),)),
+                                      estimator=Estimator("ideal"))
+    r = simulate_vehicle(vs.replace(max_time=12.0))
+    pos = r.series["axles"]["track_position_m"]
+    level = r.series["axles"]["rail_level"]
+    inside = (pos >= 100.0) & (pos < 130.0)
+    levels = vs.base.rail_levels
+    assert inside[:, 3].any()
+    np.testing.assert_array_equal(level[inside], levels["wet"])
+    np.testing.assert_array_equal(level[~inside], levels["dry"])
+    # the trailing axle enters the patch later by its offset
+    first = [r.time[np.argmax(inside[:, i])] for i in range(4)]
+    assert first == sorted(first) and first[3] > first[0] + 21.5 / 28.0
+
+
+def test_periodic_patches_and_steps():
+    rows = Track((Patch(10.0, 12.0, "wet", period=20.0, count=3),
+                  Patch(100.0, np.inf, "wet"))).rows({"dry": 1.0, "wet": 0.5})
+    np.testing.assert_array_equal(rows, [[10, 12, 0.5], [30, 32, 0.5], [50, 52, 0.5],
+                                         [100, np.inf, 0.5]])
+    with pytest.raises(ValueError, match="patches overlap"):
+        Track((Patch(0.0, 10.0, "wet"), Patch(5.0, 20.0, "wet"))).rows({"wet": 0.5})
+    with pytest.raises(ValueError, match=r"track.patches\[0\].rail: no rail condition 'ice'"):
+        Track((Patch(0.0, 10.0, "ice"),)).rows({"wet": 0.5})
+
+
+def test_curtius_kniffler_law_scales_every_axles_rail_level(quarter):
+    vs = VehicleScenario.from_quarter(
+        quarter.replace(events=()), 2, estimator=Estimator("ideal"),
+        track=Track(speed_law=SpeedLaw("curtius_kniffler", reference_speed_kmh=100.0)))
+    r = simulate_vehicle(vs.replace(max_time=20.0))
+    v = r.series["speed_m_s"]
+    want = vs.base.rail_levels["dry"] * curtius_kniffler(v) / curtius_kniffler(100 / 3.6)
+    np.testing.assert_allclose(r.series["axles"]["rail_level"][:, 1], want, rtol=1e-14)
+
+
+def test_pitch_load_transfer(quarter):
+    """Braking moves load to the front: loads vary linearly along the vehicle, sum to the
+    static total, and the moment balances M d h."""
+    vs = VehicleScenario.from_quarter(quarter.replace(events=()), 4,
+                                      estimator=Estimator("ideal"))
+    h = 1.2
+    vs = vs.replace(vehicle=RailVehicle(mass=vs.vehicle.mass,
+                                        running_resistance=vs.vehicle.running_resistance,
+                                        axles=vs.vehicle.axles, pitch_height=h),
+                    max_time=10.0)
+    r = simulate_vehicle(vs)
+    loads = r.series["axles"]["normal_force_N"]
+    k = 5000
+    np.testing.assert_allclose(loads[k].sum(), 4 * quarter.initial_normal_force, rtol=1e-12)
+    assert loads[k, 0] > loads[k, 1] > loads[k, 2] > loads[k, 3]
+    decel = -(r.series["speed_m_s"][k] - r.series["speed_m_s"][k - 1]) / quarter.dt
+    x = -np.array([a.offset for a in vs.vehicle.axles])
+    moment = np.sum((loads[k] - quarter.initial_normal_force) * (x - x.mean()))
+    assert moment == pytest.approx(vs.vehicle.mass * decel * h, rel=1e-9)
+
+
+def test_all_axle_slide_drifts_the_conventional_estimate():
+    """The named scenario: every axle slides on the low-adhesion patch; the fastest-axle
+    estimate falls with the wheels (error of tens of km/h), the accelerometer-fused one
+    much less, the ideal sensor not at all."""
+    err = {}
+    for est in ("ideal", "fastest_axle", "accelerometer"):
+        r = simulate_vehicle(get_vehicle_scenario("all-axle-slide", estimator=est))
+        assert r.success
+        err[est] = r.metrics["estimator_max_error_m_s"] * 3.6
+        if est == "fastest_axle":
+            assert all(a["peak_slip_ratio"] > 0.9 for a in r.axle_metrics)
+    assert err["ideal"] == 0.0
+    assert err["fastest_axle"] > 30.0
+    assert err["accelerometer"] < 0.5 * err["fastest_axle"]
+
+
+def test_halving_dt_moves_no_result_by_one_percent():
+    keys = ("braking_distance_m", "braking_time_s", "brake_work_J", "contact_work_J")
+    out = []
+    for dt in (1e-3, 5e-4):
+        r = simulate_vehicle(get_vehicle_scenario("paper-vehicle", controller="pi",
+                                                  design_model="beam", estimator="ideal",
+                                                  dt=dt))
+        out.append(r)
+    for key in keys:
+        a, b = out[0].metrics[key], out[1].metrics[key]
+        assert abs(a - b) < 0.01 * abs(b), key
+    for i in range(4):
+        a, b = out[0].axle_metrics[i]["brake_work_J"], out[1].axle_metrics[i]["brake_work_J"]
+        assert abs(a - b) < 0.01 * b
+
+
+def test_batch_equals_single_runs():
+    scenarios = [get_vehicle_scenario("all-axle-slide", estimator="accelerometer"),
+                 get_vehicle_scenario("all-axle-slide", level=0.5, seed=3,
+                                      random_force_std=0.0),
+                 get_vehicle_scenario("paper-vehicle", controller="pi", design_model="beam")]
+    metrics, axle_metrics = run_vehicle_batch(scenarios)
+    for r, vs in enumerate(scenarios):
+        single = simulate_vehicle(vs, record=False)
+        for q, (name, value) in enumerate(list(single.metrics.items())[:metrics.shape[1]]):
+            assert metrics[r, q] == pytest.approx(float(value), rel=1e-9, abs=1e-9), name
+        for i, am in enumerate(single.axle_metrics):
+            np.testing.assert_allclose(axle_metrics[r, i], list(am.values()), rtol=1e-9)
+
+
+def test_per_axle_labelled_series():
+    r = simulate_vehicle(get_vehicle_scenario("paper-vehicle").replace(max_time=2.0))
+    df = r.to_pandas()
+    assert df.columns.names == ["channel", "axle"]
+    assert ("slip_ratio", "axle4") in df.columns and ("speed_m_s", "vehicle") in df.columns
+    np.testing.assert_array_equal(df[("slip_ratio", "axle2")].to_numpy(),
+                                  r.series["axles"]["slip_ratio"][:, 1])
+    assert list(df.xs("slip_ratio", axis=1, level="channel").columns) == \
+        ["axle1", "axle2", "axle3", "axle4"]
+
+
+def test_bad_vehicle_inputs_are_refused():
+    with pytest.raises(ValueError, match="vehicle.axles: offsets must start at 0"):
+        RailVehicle(axles=(Axle(offset=2.0),))
+    with pytest.raises(ValueError, match="estimator.kind: must be one of"):
+        Estimator("gps")
+    with pytest.raises(ValueError, match=r"vehicle.mass must be a finite number in \(0, 1e\+07\]"):
+        RailVehicle(mass=-1.0)
+    assert RailVehicle().axles[3].offset == 21.5
+    assert sum(VehicleScenario(base=get_scenario("paper-section7")).axle_values(i)[
+        "static_load"] for i in range(4)) == pytest.approx(4 * 3517.0 * GRAVITY)
