@@ -110,8 +110,8 @@ def test_each_axle_sees_the_track_where_it_is(quarter):
 def test_periodic_patches_and_steps():
     rows = Track((Patch(10.0, 12.0, "wet", period=20.0, count=3),
                   Patch(100.0, np.inf, "wet"))).rows({"dry": 1.0, "wet": 0.5})
-    np.testing.assert_array_equal(rows, [[10, 12, 0.5], [30, 32, 0.5], [50, 52, 0.5],
-                                         [100, np.inf, 0.5]])
+    np.testing.assert_array_equal(rows, [[10, 12, 0.5, 0], [30, 32, 0.5, 0], [50, 52, 0.5, 0],
+                                         [100, np.inf, 0.5, 0]])
     with pytest.raises(ValueError, match="patches overlap"):
         Track((Patch(0.0, 10.0, "wet"), Patch(5.0, 20.0, "wet"))).rows({"wet": 0.5})
     with pytest.raises(ValueError, match=r"track.patches\[0\].rail: no rail condition 'ice'"):
@@ -216,3 +216,45 @@ def test_bad_vehicle_inputs_are_refused():
     assert RailVehicle().axles[3].offset == 21.5
     assert sum(VehicleScenario(base=get_scenario("paper-section7")).axle_values(i)[
         "static_load"] for i in range(4)) == pytest.approx(4 * 3517.0 * GRAVITY)
+
+
+# ------------------------------------------------------------------ recovery model
+def test_recovery_is_monotone_in_energy_and_bounded_by_the_recovered_curve():
+    from railslip.adhesion import PolachModel, RecoveryModel
+
+    m = RecoveryModel()
+    lam = np.linspace(0.002, 0.6, 60)
+    v = 20.0
+    rec = PolachModel(mu_0=m.recovered_mu_0, share=m.recovered_share,
+                      decay=m.recovered_decay, k_a=m.recovered_k_a, k_s=m.recovered_k_s)
+    deg = PolachModel(mu_0=m.degraded_mu_0, share=m.degraded_share, decay=m.degraded_decay,
+                      k_a=m.degraded_k_a, k_s=m.degraded_k_s)
+    mu_r, mu_d = rec.steady_state(lam, v), deg.steady_state(lam, v)
+    prev = m.curve(lam, v, 0.0)
+    np.testing.assert_allclose(prev, mu_d, rtol=1e-12)
+    for energy in (10.0, 100.0, 1e3, 1e4, 1e5):
+        cur = m.curve(lam, v, energy)
+        assert np.all(cur >= prev - 1e-15) and np.all(cur <= mu_r + 1e-15)
+        prev = cur
+    np.testing.assert_allclose(m.curve(lam, v, 1e9), mu_r, rtol=1e-12)
+    # the weight is Allotta's 1 - exp(-tau W)
+    w = 1500.0
+    want = np.exp(-m.recovery_rate * w) * mu_d + (1 - np.exp(-m.recovery_rate * w)) * mu_r
+    np.testing.assert_allclose(m.curve(lam, v, w), want, rtol=1e-12)
+
+
+def test_trailing_axles_see_more_adhesion_on_a_conditioned_patch():
+    r = simulate_vehicle(get_vehicle_scenario("conditioned-patch"))
+    assert r.success
+    pos = r.series["axles"]["track_position_m"]
+    mu = r.series["axles"]["adhesion_coefficient"]
+    cond = r.series["axles"]["conditioning_J_m"]
+    on = [(pos[:, i] > 100.0) & (pos[:, i] < 250.0) for i in range(4)]
+    mean_mu = [mu[on[i], i].mean() for i in range(4)]
+    mean_w = [cond[on[i], i].mean() for i in range(4)]
+    assert mean_mu == sorted(mean_mu) and mean_mu[3] > 1.2 * mean_mu[0]
+    assert mean_w == sorted(mean_w)
+    # off the patch the rail is clean: the recovered curve
+    off = pos[:, 0] > 450.0
+    assert np.all(cond[off, 0] >= 1e12)
+    assert abs(r.metrics["energy_balance_error_J"]) < 1e-6 * r.metrics["initial_kinetic_energy_J"]

@@ -9,8 +9,9 @@ from .bristle import BristleModel
 from .dahl import DahlModel
 from .lugre import LuGreModel
 from .polach import POLACH_PRESETS, PolachModel
+from .recovery import RecoveryModel
 from .tabulated import TabulatedModel
 
 __all__ = ["ADHESION_MODELS", "AdhesionModel", "BeamModel", "BristleModel", "DahlModel",
-           "LuGreModel", "POLACH_PRESETS", "PolachModel", "TabulatedModel", "get_adhesion_model",
+           "LuGreModel", "POLACH_PRESETS", "PolachModel", "RecoveryModel", "TabulatedModel", "get_adhesion_model",
            "register"]

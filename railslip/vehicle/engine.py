@@ -57,6 +57,8 @@ R_DESIGN_NORMAL = VRUN.index("design_normal_force")
 R_LAW = VRUN.index("speed_law")
 R_LAW_REF = VRUN.index("speed_law_reference")
 R_PITCH_H = VRUN.index("pitch_height")
+R_CONDITIONING = VRUN.index("conditioning")
+R_CELL = VRUN.index("cell_length")
 V_MASS = VEHICLE.index("mass")
 V_RESIST = VEHICLE.index("running_resistance")
 V_SPEED0 = VEHICLE.index("initial_speed")
@@ -84,6 +86,7 @@ E_BIAS = ESTIMATOR.index("accelerometer_bias")
 T_START = TRACK.index("start")
 T_END = TRACK.index("end")
 T_LEVEL = TRACK.index("level")
+T_CONTAM = TRACK.index("contaminated")
 S_TIME = SCHEDULE.index("time")
 S_MASS = SCHEDULE.index("mass")
 S_NORMAL = SCHEDULE.index("normal_force")
@@ -98,6 +101,7 @@ C_ACCEL = VCHANNELS.index("acceleration_estimate_m_s2")
 C_DISTANCE = VCHANNELS.index("distance_m")
 C_MASS = VCHANNELS.index("mass_kg")
 NV = VCHANNELS.size
+CLEAN_RAIL = 1e12  # conditioning [J/m] of a clean rail: the recovery weight is 1
 N_AXLE_METRICS = AXLE_METRICS.size
 NA = AXLE_CHANNELS.size
 A_WHEEL = AXLE_CHANNELS.index("wheel_speed_rad_s")
@@ -111,6 +115,7 @@ A_NORMAL = AXLE_CHANNELS.index("normal_force_N")
 A_LEVEL = AXLE_CHANNELS.index("rail_level")
 A_POS = AXLE_CHANNELS.index("track_position_m")
 A_SLIDING = AXLE_CHANNELS.index("sliding_variable")
+A_COND = AXLE_CHANNELS.index("conditioning_J_m")
 M_STOPPED = VMETRICS.index("stopped")
 M_TIME = VMETRICS.index("braking_time_s")
 M_DISTANCE = VMETRICS.index("braking_distance_m")
@@ -170,6 +175,8 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     pitch_h = run_p[R_PITCH_H]
     mass0 = veh_p[V_MASS]
     est_kind = int(est_p[E_KIND])
+    conditioning = run_p[R_CONDITIONING] > 0.0
+    cell = run_p[R_CELL]
 
     v = veh_p[V_SPEED0]
     w = np.empty(n)
@@ -215,6 +222,13 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     locked_work = np.zeros(n, dtype=np.bool_)
     wheel_locked = np.zeros(n, dtype=np.bool_)
     pointer = np.zeros(n, dtype=np.int64)
+    contaminated = np.zeros(n, dtype=np.bool_)
+    cell_of = np.zeros(n, dtype=np.int64)
+    z_eval = np.zeros(n)
+    # energy per metre of rail each axle has left on each cell (models conditioned by
+    # the track only): axle i sees what axles 0..i-1 left where it is
+    n_cells = int(v * t_max / cell) + 2 if conditioning else 0
+    deposit = np.zeros((n, n_cells))
     for q in range(N_AXLE_METRICS):
         for i in range(n):
             axle_metrics[i, q] = 0.0
@@ -264,9 +278,13 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                 p += 1
             pointer[i] = p
             lev = sched_level
+            contaminated[i] = False
             if p < track.shape[0] and track[p, T_START] <= pos:
                 lev = track[p, T_LEVEL]
+                contaminated[i] = track[p, T_CONTAM] > 0.0
             level[i] = lev * law_factor
+            c = int(np.floor(pos / cell)) if conditioning and pos >= 0.0 else -1
+            cell_of[i] = c if c < n_cells else -1
 
         # 3. sensors and the reference-speed estimator
         v_fast = 0.0
@@ -330,6 +348,20 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
             z_n, mu_star[i], dmu[i], dz[i] = adhesion_step(adh_kind, adh_p, z[i], sigma,
                                                            wheel_linear, v, normal[i],
                                                            level[i], dt)
+            z_eval[i] = z[i]
+            if conditioning:
+                # the state evolves by the model's own law (above); mu is taken at the
+                # state plus what the axles ahead left on this rail cell, or clean rail
+                if contaminated[i]:
+                    c = cell_of[i]
+                    if c >= 0:
+                        for jj in range(i):
+                            z_eval[i] += deposit[jj, c]
+                else:
+                    z_eval[i] = CLEAN_RAIL
+                _, mu_star[i], dmu[i], _ = adhesion_step(adh_kind, adh_p, z_eval[i], sigma,
+                                                         wheel_linear, v, normal[i],
+                                                         level[i], dt)
             z[i] = z_n
             lam[i] = slip_ratio(v, wheel_linear)
         f_res = veh_p[V_RESIST] * v * v
@@ -361,6 +393,7 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                 r_[b + A_LEVEL] = level[i]
                 r_[b + A_POS] = distance - axle_p[i, X_OFFSET]
                 r_[b + A_SLIDING] = s_var[i]
+                r_[b + A_COND] = z_eval[i]
             rows += 1
 
         # 6. energies (whole steps, trapezoidal in the speeds: the discrete balance is
@@ -383,6 +416,8 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
             work_visc += dt * viscous[i] * w_new[i] * w_mean
             work_dist += dt * t_dist[i] * w_mean
             axle_metrics[i, Q_WORK] += wb
+            if conditioning and cell_of[i] >= 0:
+                deposit[i, cell_of[i]] += (wc + dt * f_rand[i] * sig_mean) / cell
             axle_metrics[i, Q_CONTACT] += wc
             axle_metrics[i, Q_MAE] += h * abs(lam[i] - lam_ref)
             axle_metrics[i, Q_MU] += h * (f_adh[i] / normal[i] if normal[i] > 0.0 else 0.0)

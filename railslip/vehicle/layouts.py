@@ -9,10 +9,13 @@ from railslip.layouts import Layout
 
 VRUN = Layout(("dt", "max_time", "stop_speed", "record_every", "lock_threshold",
                "random_force_interval", "acceleration_time_constant", "design_normal_force",
-               "speed_law", "speed_law_reference", "pitch_height"), "vehicle run parameters")
+               "speed_law", "speed_law_reference", "pitch_height", "conditioning",
+               "cell_length"), "vehicle run parameters")
 """Numerical settings of a vehicle run; ``speed_law`` is a code of
 :mod:`railslip.adhesion.curtius_kniffler`, ``pitch_height`` [m] the height of the
-centre of gravity of the load-transfer model (0: static loads)."""
+centre of gravity of the load-transfer model (0: static loads); ``conditioning`` 1
+when the adhesion model is conditioned by the track (the recovery model), with the
+rail kept in cells of ``cell_length`` [m]."""
 
 VEHICLE = Layout(("mass", "running_resistance", "initial_speed", "disturbance_ratio",
                   "disturbance_decay", "disturbance_frequency", "viscous_growth"),
@@ -34,10 +37,12 @@ ESTIMATOR = Layout(("kind", "deceleration_limit", "acceleration_limit", "time_co
 ESTIMATOR_KINDS = ("ideal", "fastest_axle", "accelerometer")
 """Estimator names; their index is the code in the packed array."""
 
-TRACK = Layout(("start", "end", "level"), "track patch columns")
+TRACK = Layout(("start", "end", "level", "contaminated"), "track patch columns")
 """Rows of the track's rail condition along the line: from ``start`` to ``end``
 [m] (track coordinate of an axle) the rail level is ``level``; outside every
-patch the time schedule's level applies."""
+patch the time schedule's level applies. ``contaminated`` (1/0) marks a patch
+where a model conditioned by the track (the recovery model) starts degraded;
+elsewhere such a model sees clean rail."""
 
 VCHANNELS = Layout(("time_s", "speed_m_s", "speed_estimate_m_s", "speed_estimate_error_m_s",
                     "acceleration_estimate_m_s2", "distance_m", "mass_kg"),
@@ -47,7 +52,7 @@ VCHANNELS = Layout(("time_s", "speed_m_s", "speed_estimate_m_s", "speed_estimate
 AXLE_CHANNELS = Layout(("wheel_speed_rad_s", "slip_ratio", "slip_ratio_ref", "brake_torque_Nm",
                         "brake_command_Nm", "adhesion_force_N", "adhesion_coefficient",
                         "normal_force_N", "rail_level", "track_position_m",
-                        "sliding_variable"), "axle channels")
+                        "sliding_variable", "conditioning_J_m"), "axle channels")
 """Channels recorded per axle and sample (columns ``VCHANNELS.size + axle *
 AXLE_CHANNELS.size + channel``)."""
 

@@ -154,6 +154,10 @@ class Patch:
         Repeat the patch every ``period`` metres (0: once).
     count : int
         Number of repeats of a periodic patch.
+    contaminated : bool
+        The rail is contaminated here: a model conditioned by the track (the
+        recovery model) starts from its degraded curve and is cleaned by the axles
+        that pass; elsewhere it sees clean rail.
     """
 
     start: float
@@ -161,6 +165,7 @@ class Patch:
     rail: str
     period: float = 0.0
     count: int = 1
+    contaminated: bool = False
 
     def __post_init__(self):
         check_number("start", self.start, -1e7, 1e7)
@@ -175,6 +180,8 @@ class Patch:
         if self.period > 0 and self.period < self.end - self.start:
             raise ValueError(f"period must be at least the patch length "
                              f"({self.end - self.start:g} m), got {self.period!r}")
+        if not isinstance(self.contaminated, bool):
+            raise ValueError(f"contaminated must be true or false, got {self.contaminated!r}")
         if self.count > 1 and self.period == 0:
             raise ValueError("period: a patch repeated count times needs a period > 0")
 
@@ -190,13 +197,21 @@ class Track:
         rail condition applies.
     speed_law : SpeedLaw
         Factor on every axle's rail level as a function of speed (Curtius-Kniffler).
+    cell_length : float
+        Length of the rail cells that keep the energy the axles dissipate (for a
+        model conditioned by the track) [m].
     """
 
     patches: Tuple[Patch, ...] = ()
     speed_law: SpeedLaw = field(default_factory=SpeedLaw)
+    cell_length: float = 0.5
+
+    def __post_init__(self):
+        check_number("track.cell_length", self.cell_length, 0.01, 100.0)
 
     def rows(self, rail_levels):
-        """The packed ``(m, 3)`` array ``[start, end, level]``, sorted; overlaps refused."""
+        """The packed ``(m, 4)`` array ``[start, end, level, contaminated]``, sorted;
+        overlaps refused."""
         out = []
         for i, p in enumerate(self.patches):
             if p.rail not in rail_levels:
@@ -204,13 +219,14 @@ class Track:
                                  f"defined: {sorted(rail_levels)}")
             for r in range(p.count):
                 shift = r * p.period
-                out.append((p.start + shift, p.end + shift, float(rail_levels[p.rail])))
+                out.append((p.start + shift, p.end + shift, float(rail_levels[p.rail]),
+                            1.0 if p.contaminated else 0.0))
         out.sort()
         for a, b in zip(out, out[1:]):
             if b[0] < a[1]:
                 raise ValueError(f"track.patches: patches overlap ({a[0]:g}-{a[1]:g} m and "
                                  f"{b[0]:g}-{b[1]:g} m)")
-        return np.array(out, dtype=float).reshape(-1, 3)
+        return np.array(out, dtype=float).reshape(-1, 4)
 
 
 @dataclass(frozen=True)

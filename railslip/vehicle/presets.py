@@ -64,3 +64,21 @@ def all_axle_slide(controller="pi", design_model="beam", estimator="fastest_axle
 
 __all__ = ["RailVehicle", "VEHICLE_SCENARIOS", "get_vehicle_scenario",
            "register_vehicle_scenario"]
+
+
+@register_vehicle_scenario("conditioned-patch")
+def conditioned_patch(controller="pi", design_model="beam", estimator="ideal", dt=1e-3, seed=0,
+                      patch_start=50.0, patch_length=350.0, **options):
+    """A contaminated patch on the recovery model: the leading axle meets the degraded
+    rail, each axle behind it rides on rail the axles ahead have cleaned by sliding, so
+    the mean adhesion each axle saw on the patch rises from the leading axle back
+    (``axle_metrics``, the ``conditioning_J_m`` channel)."""
+    from ..adhesion.recovery import RecoveryModel
+
+    base = _base(controller, design_model, dt, seed, events=(), adhesion=RecoveryModel(),
+                 rail_levels={"dry": 1.0, "wet": 0.5}, random_force_std=0.0)
+    track = Track(patches=(Patch(patch_start, patch_start + patch_length, "dry",
+                                 contaminated=True),))
+    return VehicleScenario.from_quarter(
+        base, 4, track=track, estimator=Estimator(estimator),
+        name=f"conditioned-patch/{controller}-{design_model}/{estimator}").replace(**options)

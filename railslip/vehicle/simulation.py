@@ -43,7 +43,10 @@ def vehicle_inputs(vs, record=True):
                        "acceleration_time_constant": sc.sensors.acceleration_time_constant,
                        "design_normal_force": ctrl.design_normal_force(normal0),
                        "speed_law": law, "speed_law_reference": law_ref,
-                       "pitch_height": vs.vehicle.pitch_height})
+                       "pitch_height": vs.vehicle.pitch_height,
+                       "conditioning": 1.0 if getattr(sc.adhesion, "conditioned_by_track",
+                                                      False) else 0.0,
+                       "cell_length": vs.track.cell_length})
     veh_p = VEHICLE.pack({"mass": vs.vehicle.mass,
                           "running_resistance": vs.vehicle.running_resistance,
                           "initial_speed": sc.initial_speed,
@@ -235,7 +238,7 @@ def run_vehicle_batch(scenarios, parallel=True):
     ins = [vehicle_inputs(s, record=False)[0] for s in scenarios]
     col = list(zip(*ins))
     sched = [np.vstack([s, np.full((1, s.shape[1]), np.inf)]) for s in col[4]]
-    track = [np.vstack([t, [[np.inf, np.inf, 1.0]]]) for t in col[3]]
+    track = [np.vstack([t, [[np.inf, np.inf, 1.0, 0.0]]]) for t in col[3]]
     args = (np.array(col[0]), np.array(col[1]), np.array(col[2]), _pad(track, np.inf),
             _pad(sched, np.inf), np.array(col[5], dtype=np.int64), _pad(list(col[6])),
             _pad(list(col[7])), _pad(list(col[8])), _pad(list(col[9])), _pad(list(col[10])),
