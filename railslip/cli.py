@@ -143,9 +143,12 @@ def simulate(config, out_dir, dt, seed, no_plots):
     parameter) and summary.png.
     """
     from . import presets  # noqa: F401  (registers the presets)
-    from .config import ConfigError, load_config
+    from .config import ConfigError, load_config, read_toml
+    from .vehicle.config import is_vehicle_config
 
     try:
+        if is_vehicle_config(read_toml(path=config)):  # [vehicle] axles, [track], [estimator]
+            return _simulate_vehicle(config, out_dir, dt, seed, no_plots)
         scenario = load_config(config, record_interval_default=0.01)
         if dt is not None:
             _check_dt(dt)
@@ -184,6 +187,36 @@ def simulate(config, out_dir, dt, seed, no_plots):
     if not result.success:
         sys.exit(1)
 
+
+
+def _simulate_vehicle(config, out_dir, dt, seed, no_plots):
+    """``simulate`` of a vehicle configuration (docs/vehicle.md)."""
+    from .config import ConfigError
+    from .vehicle.cli import write_vehicle_outputs
+    from .vehicle.config import load_vehicle_config
+    from .vehicle.simulation import simulate_vehicle
+
+    try:
+        vs = load_vehicle_config(config, record_interval_default=0.01)
+        if dt is not None:
+            _check_dt(dt)
+            vs = vs.replace(dt=dt)
+        if seed is not None:
+            vs = vs.replace(seed=seed)
+    except (ConfigError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    _make_out_dir(out_dir)
+    con = _console()
+    con.print(f"simulating {vs.name} ({vs.vehicle.axle_count} axles) ...")
+    result = simulate_vehicle(vs)
+    write_vehicle_outputs(result, out_dir, plots=not no_plots)
+    for i, a in enumerate(result.axle_metrics):
+        con.print(f"axle {i + 1}: peak slip {a['peak_slip_ratio']:.3f}, mean mu "
+                  f"{a['mean_adhesion_coefficient']:.4f}, locks {a['wheel_lock_events']}")
+    con.print(result.summary())
+    con.print(f"wrote results to {out_dir}/")
+    if not result.success:
+        sys.exit(1)
 
 
 # ---------------------------------------------------------------- identification (issue #3)
