@@ -141,6 +141,11 @@ def simulate(config, out_dir, dt, seed, no_plots):
     Writes into OUT: metrics.csv (one row), timeseries.csv (every 10 ms unless
     run.record_interval says otherwise), scenario.json (every resolved
     parameter) and summary.png.
+
+    A vehicle configuration (with [vehicle] axle_count or [[vehicle.axles]],
+    [track] or [estimator]; docs/vehicle.md, examples/vehicle-4axle.toml) runs
+    the N-axle vehicle and writes metrics.csv, axle_metrics.csv, timeseries.csv
+    (a column per channel and axle), scenario.json and vehicle.png.
     """
     from . import presets  # noqa: F401  (registers the presets)
     from .config import ConfigError, load_config, read_toml

@@ -16,7 +16,7 @@ def _python_blocks(path):
         return re.findall(r"```python\n(.*?)```", fh.read(), re.S)
 
 
-@pytest.mark.parametrize("path", ["README.md", "docs/api.md"])
+@pytest.mark.parametrize("path", ["README.md", "docs/api.md", "docs/vehicle.md"])
 def test_python_examples_run(path, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     import matplotlib
