@@ -258,3 +258,35 @@ def test_trailing_axles_see_more_adhesion_on_a_conditioned_patch():
     off = pos[:, 0] > 450.0
     assert np.all(cond[off, 0] >= 1e12)
     assert abs(r.metrics["energy_balance_error_J"]) < 1e-6 * r.metrics["initial_kinetic_energy_J"]
+
+
+def test_vehicle_grid_sweeps_new_parameters_as_axes():
+    import copy
+
+    from railslip.config import ConfigError
+    from railslip.serialize import scenario_to_config
+    from railslip.vehicle.config import vehicle_from_dict
+    from railslip.vehicle.sweep import vehicle_grid
+
+    base = {"preset": "paper-section7", "preset_options": {"controller": "pi"},
+            "run": {"max_time": 30.0}, "vehicle": {"axle_count": 4},
+            "track": {"patches": [{"start": 100.0, "length": 50.0, "rail": "wet"}]},
+            "estimator": {"kind": "fastest_axle"}}
+    axes = {"estimator.kind": ["fastest_axle", "accelerometer"],
+            "track.patches[0].length": [20.0, 80.0],
+            "controller.kp": [400.0, 600.0]}
+    df = vehicle_grid(base, axes)
+    assert len(df) == 8 and "axle4_peak_slip_ratio" in df.columns
+    controller = scenario_to_config(get_scenario("paper-section7", controller="pi"))["controller"]
+    for r in (0, 5):
+        run = copy.deepcopy(base)
+        run["estimator"]["kind"] = df["estimator.kind"][r]
+        run["track"]["patches"][0]["length"] = df["track.patches[0].length"][r]
+        run["controller"] = dict(controller, kp=df["controller.kp"][r])
+        single = simulate_vehicle(vehicle_from_dict(run), record=False)
+        assert df["end_time_s"][r] == pytest.approx(single.metrics["end_time_s"], rel=1e-9)
+        assert df["axle2_brake_work_J"][r] == pytest.approx(
+            single.axle_metrics[1]["brake_work_J"], rel=1e-9)
+    assert df.groupby("estimator.kind")["estimator_max_error_m_s"].max().nunique() == 2
+    with pytest.raises(ConfigError, match=r"estimator.kind"):
+        vehicle_grid(base, {"estimator.kind": ["gps"]})
