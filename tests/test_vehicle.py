@@ -165,14 +165,20 @@ def test_all_axle_slide_drifts_the_conventional_estimate():
     assert err["accelerometer"] < 0.5 * err["fastest_axle"]
 
 
-def test_halving_dt_moves_no_result_by_one_percent():
+@pytest.mark.parametrize("name, options", [
+    ("paper-vehicle", dict(controller="pi", design_model="beam", estimator="ideal")),
+    ("paper-vehicle", dict(controller="pi", design_model="bristle")),
+    ("paper-vehicle", dict(controller="asmc", design_model="bristle", estimator="ideal")),
+    ("all-axle-slide", dict(estimator="fastest_axle")),
+    ("all-axle-slide", dict(estimator="accelerometer")),
+    ("conditioned-patch", dict()),
+], ids=lambda x: x if isinstance(x, str) else "-".join(x.values()))
+def test_halving_dt_moves_no_result_by_one_percent(name, options):
     keys = ("braking_distance_m", "braking_time_s", "brake_work_J", "contact_work_J")
     out = []
     for dt in (1e-3, 5e-4):
-        r = simulate_vehicle(get_vehicle_scenario("paper-vehicle", controller="pi",
-                                                  design_model="beam", estimator="ideal",
-                                                  dt=dt))
-        out.append(r)
+        out.append(simulate_vehicle(get_vehicle_scenario(name, dt=dt, **options),
+                                    record=False))
     for key in keys:
         a, b = out[0].metrics[key], out[1].metrics[key]
         assert abs(a - b) < 0.01 * abs(b), key
