@@ -178,3 +178,18 @@ def test_identify_output_loads_into_the_tabulated_model(tmp_path):
     assert sc.adhesion == model
     truth = paper.rig_bristle_100()
     assert abs(model.steady_state(0.1, 100 / 3.6) - truth.steady_state(0.1, 100 / 3.6)) < 0.03
+
+
+@pytest.mark.parametrize("model", [PolachModel.preset("wet"),
+                                   TabulatedModel(slip=((0.01, 0.1), (0.02, 0.2)),
+                                                  adhesion_coefficient=((0.1, 0.2), (0.1, 0.15)),
+                                                  speed=(5.0, 30.0)),
+                                   "recovery"], ids=["polach", "tabulated", "recovery"])
+def test_new_models_round_trip_through_the_configuration(model):
+    from railslip import get_scenario, scenario_from_config, scenario_to_config, simulate
+
+    sc = get_scenario("paper-section7").replace(adhesion=model, max_time=5.0)
+    back = scenario_from_config(scenario_to_config(sc))
+    assert back == sc
+    a, b = simulate(sc, record=False), simulate(back, record=False)
+    assert a.metrics["end_time_s"] == b.metrics["end_time_s"]
