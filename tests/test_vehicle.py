@@ -296,3 +296,32 @@ def test_vehicle_grid_sweeps_new_parameters_as_axes():
     assert df.groupby("estimator.kind")["estimator_max_error_m_s"].max().nunique() == 2
     with pytest.raises(ConfigError, match=r"estimator.kind"):
         vehicle_grid(base, {"estimator.kind": ["gps"]})
+
+
+def test_a_users_plugin_components_run_on_the_vehicle():
+    """The vehicle engine is compiled against the same generated dispatchers: a model and
+    a controller from a user's file run on every axle."""
+    import os
+    import sys
+
+    import railslip
+    from railslip import plugins
+    from railslip.components import ADHESION_MODELS, CONTROLLERS
+
+    path = os.path.join(os.path.dirname(__file__), os.pardir, "examples", "my_components.py")
+    my = railslip.load_plugin(path)
+    try:
+        q = get_scenario("paper-section7").replace(
+            adhesion=my.BurckhardtModel(),
+            controller=my.FeedforwardController(design_model="burckhardt"), events=(),
+            random_force_std=0.0)
+        r = simulate_vehicle(VehicleScenario.from_quarter(q, 2, estimator=Estimator("ideal")))
+        quarter = simulate(q)
+        assert r.success
+        assert r.metrics["braking_time_s"] == pytest.approx(quarter.metrics["braking_time_s"],
+                                                            rel=1e-6)
+    finally:
+        ADHESION_MODELS.unregister("burckhardt")
+        CONTROLLERS.unregister("feedforward")
+        plugins.LOADED.clear()
+        sys.modules.pop(my.__name__, None)
