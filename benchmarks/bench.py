@@ -137,6 +137,22 @@ def main(argv=None):
             print(f"  {ctrl.upper()}-{design}: {t * 1e3:.1f} ms, {r.metrics['steps']} steps, "
                   f"{r.metrics['steps'] / t:.3g} steps/s")
 
+    # ---------------------------------------------------------------- (d) the vehicle
+    from railslip.vehicle import get_vehicle_scenario, run_vehicle_batch, simulate_vehicle
+
+    vs = get_vehicle_scenario("paper-vehicle")
+    simulate_vehicle(vs, record=False)
+    v_s, vres = best(lambda: simulate_vehicle(vs, record=False), rep)
+    v_steps = vres.metrics["steps"]
+    many = [get_vehicle_scenario("paper-vehicle", seed=i) for i in range(2 if args.quick else 8)]
+    run_vehicle_batch(many[:2])
+    vb_s, _ = best(lambda: run_vehicle_batch(many), 2)
+    vb_steps = sum(simulate_vehicle(m, record=False).metrics["steps"] for m in many)
+    print(f"\n(a2) 4-axle vehicle (paper-vehicle, ASMC-bristle per axle, fastest-axle "
+          f"estimate): {v_s * 1e3:.1f} ms per run, {v_steps} steps; "
+          f"vehicle_4axle_steps_per_s={v_steps / v_s:.4g} (single run), "
+          f"{vb_steps / vb_s:.4g} in a batch of {len(many)}")
+
     # ---------------------------------------------------------------- (b)
     plan = load_spec(os.path.join(ROOT, "examples", "sweep-mc.toml"))
     n = 200 if args.quick else plan.total
@@ -233,22 +249,6 @@ def main(argv=None):
           f"lock step {1000 * ns / t_np:.3g} steps/s, numba prange per run "
           f"{1000 * ns / t_nb:.3g} steps/s (same final speeds: "
           f"{np.allclose(vn, vb, rtol=1e-9)})")
-
-    # ---------------------------------------------------------------- (d) the vehicle
-    from railslip.vehicle import get_vehicle_scenario, run_vehicle_batch, simulate_vehicle
-
-    vs = get_vehicle_scenario("paper-vehicle")
-    simulate_vehicle(vs, record=False)
-    v_s, vres = best(lambda: simulate_vehicle(vs, record=False), rep)
-    v_steps = vres.metrics["steps"]
-    many = [get_vehicle_scenario("paper-vehicle", seed=i) for i in range(2 if args.quick else 8)]
-    run_vehicle_batch(many[:2])
-    vb_s, _ = best(lambda: run_vehicle_batch(many), 2)
-    vb_steps = sum(simulate_vehicle(m, record=False).metrics["steps"] for m in many)
-    print(f"\n(d) 4-axle vehicle (paper-vehicle, ASMC-bristle per axle, fastest-axle "
-          f"estimate): {v_s * 1e3:.1f} ms per run, {v_steps} steps; "
-          f"vehicle_4axle_steps_per_s={v_steps / v_s:.4g} (single run), "
-          f"{vb_steps / vb_s:.4g} in a batch of {len(many)}")
 
     print(f"\n(ratio_vs_baseline: fastest baseline time per step, one thread / 2-thread batch "
           f"wall time per simulated step; single_engine_ratio_vs_baseline: the same for one "
