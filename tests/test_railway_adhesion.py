@@ -193,3 +193,24 @@ def test_new_models_round_trip_through_the_configuration(model):
     assert back == sc
     a, b = simulate(sc, record=False), simulate(back, record=False)
     assert a.metrics["end_time_s"] == b.metrics["end_time_s"]
+
+
+def test_hertz_half_axes():
+    from railslip.adhesion.polach import hertz_half_axes
+
+    e_star = 2.1e11 / (2 * (1 - 0.28 ** 2))
+    # sphere of radius R on a plane (both curvatures 1/(2R)): a^3 = 3 P R / (4 E*)
+    a, b = hertz_half_axes(50e3, 0.3, 0.3)
+    assert a == b == pytest.approx((3 * 50e3 * 0.3 / (4 * e_star)) ** (1 / 3), rel=1e-12)
+    # a new wheel on a UIC60 head: the longer axis along the track, a few mm
+    a, b = hertz_half_axes(100e3, 0.46, 0.3)
+    assert 5e-3 < b < a < 8e-3
+    # nearly circular limit is continuous, and the load scaling is Hertz's cube root
+    a1, b1 = hertz_half_axes(100e3, 0.3 * (1 + 1e-6), 0.3)
+    assert a1 == pytest.approx((3 * 100e3 * 0.3 / (4 * e_star)) ** (1 / 3), rel=1e-5)
+    a8, b8 = hertz_half_axes(800e3, 0.46, 0.3)
+    assert (a8 / a, b8 / b) == pytest.approx((2.0, 2.0), rel=1e-9)
+    # swapping the radii swaps the axes
+    assert hertz_half_axes(100e3, 0.3, 0.46) == pytest.approx((b, a), rel=1e-12)
+    m = PolachModel(hertz_wheel_radius=0.46, hertz_rail_radius=0.3)
+    assert (m.semi_axis_a, m.semi_axis_b) == pytest.approx((a, b), rel=1e-12)

@@ -95,6 +95,51 @@ def polach_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rai
     return mu
 
 
+def hertz_half_axes(normal_force, wheel_radius, rail_radius, youngs_modulus=2.1e11,
+                    poisson_ratio=0.28):
+    """Hertz contact half-axes (a in the rolling direction, b lateral) [m].
+
+    A wheel of rolling radius ``wheel_radius`` (straight, coned profile) on a rail
+    head of crown radius ``rail_radius`` (straight along the track), both of steel:
+    relative curvatures ``A = 1 / (2 R_wheel)`` along the track and
+    ``B = 1 / (2 R_rail)`` across it. Johnson, *Contact Mechanics* (1985), eqs.
+    (4.39)-(4.40), with ``p_0 = 3 P / (2 pi a b)`` and ``E* = E / (2 (1 - nu^2))``::
+
+        A = p_0 b / (E* e^2 a^2) [K(e) - E(e)]
+        B = p_0 b / (E* e^2 a^2) [(a/b)^2 E(e) - K(e)],   e^2 = 1 - (b/a)^2
+
+    (for A > B the axes swap). ``B/A`` fixes the eccentricity; then
+    ``a^3 = 3 P [K - E] / (2 pi E* e^2 A)``. A sphere on a plane (A = B) gives
+    Hertz's ``a^3 = 3 P R / (4 E*)``.
+    """
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    from ..validation import check_number
+
+    check_number("normal_force", normal_force, low=0, low_open=True)
+    check_number("hertz_wheel_radius", wheel_radius, low=0, low_open=True)
+    check_number("hertz_rail_radius", rail_radius, low=0, low_open=True)
+    e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio ** 2))
+    curv_x, curv_y = 0.5 / wheel_radius, 0.5 / rail_radius
+    small, large = min(curv_x, curv_y), max(curv_x, curv_y)
+    ratio = large / small
+    if ratio - 1.0 < 1e-12:
+        major = (3.0 * normal_force / (8.0 * e_star * small)) ** (1.0 / 3.0)
+        return major, major
+
+    def gap(m):  # m = e^2
+        k, e = ellipk(m), ellipe(m)
+        return (e / (1.0 - m) - k) / (k - e) - ratio
+
+    m = brentq(gap, 1e-12, 1.0 - 1e-15, xtol=1e-15, rtol=1e-14, maxiter=500)
+    k, e = ellipk(m), ellipe(m)
+    major = (3.0 * normal_force * (k - e) / (2.0 * np.pi * e_star * m * small)) ** (1.0 / 3.0)
+    minor = major * np.sqrt(1.0 - m)
+    # the major axis lies along the direction of the smaller curvature
+    return (major, minor) if curv_x <= curv_y else (minor, major)
+
+
 POLACH_PRESETS = {
     # Polach (2005), Wear 258, Table of parameters for the dry and wet rail (published)
     "dry": {"mu_0": 0.55, "share": 0.40, "decay": 0.60, "k_a": 1.00, "k_s": 0.40},
@@ -133,6 +178,11 @@ class PolachModel(AdhesionModel):
     hertz_reference_load : float
         Wheel load Q_ref [N] at which a and b are given; the half-axes scale as
         ``(Q / Q_ref)^(1/3)`` (Hertz). 0 holds them fixed.
+    hertz_wheel_radius, hertz_rail_radius : float
+        When both are > 0: the wheel's rolling radius and the rail head's crown
+        radius [m]; ``semi_axis_a`` and ``semi_axis_b`` are then computed from
+        Hertz's theory at ``hertz_reference_load`` (:func:`hertz_half_axes`), and
+        any given values are replaced. Default 0: the half-axes are given.
     """
 
     mu_0: float = 0.55
@@ -144,6 +194,8 @@ class PolachModel(AdhesionModel):
     semi_axis_a: float = 0.006
     semi_axis_b: float = 0.005
     hertz_reference_load: float = 100e3
+    hertz_wheel_radius: float = 0.0
+    hertz_rail_radius: float = 0.0
 
     dynamic = False
     parameter_names = ("mu_0", "share", "decay", "k_a", "k_s", "contact_stiffness",
@@ -167,6 +219,16 @@ class PolachModel(AdhesionModel):
         self._check_positive("semi_axis_a", self.semi_axis_a)
         self._check_positive("semi_axis_b", self.semi_axis_b)
         self._check_nonnegative("hertz_reference_load", self.hertz_reference_load)
+        self._check_nonnegative("hertz_wheel_radius", self.hertz_wheel_radius)
+        self._check_nonnegative("hertz_rail_radius", self.hertz_rail_radius)
+        if self.hertz_wheel_radius > 0 and self.hertz_rail_radius > 0:
+            if not self.hertz_reference_load > 0:
+                raise ValueError("hertz_reference_load must be > 0 when the half-axes come "
+                                 "from Hertz (hertz_wheel_radius, hertz_rail_radius)")
+            a, b = hertz_half_axes(self.hertz_reference_load, self.hertz_wheel_radius,
+                                   self.hertz_rail_radius)
+            object.__setattr__(self, "semi_axis_a", float(a))
+            object.__setattr__(self, "semi_axis_b", float(b))
 
     @classmethod
     def preset(cls, name, **overrides):
