@@ -224,6 +224,32 @@ def _simulate_vehicle(config, out_dir, dt, seed, no_plots):
         sys.exit(1)
 
 
+@main.command("vehicle-grid", short_help="Grid sweep of a vehicle configuration.")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--out", "out_csv", required=True, type=click.Path(dir_okay=False),
+              help="CSV of the results: one row per run (the axis values, the vehicle's and "
+                   "every axle's metrics)")
+def vehicle_grid_cmd(spec, out_csv):
+    """Run the Cartesian product of the [[grid]] axes over the vehicle configuration in
+    [base] (docs/vehicle.md): any key is an axis (vehicle.axles[2].wheel_radius,
+    track.patches[0].length, estimator.kind, adhesion.k_a, ...). Every run is checked
+    before any runs; the runs share the compiled vehicle batch."""
+    from . import presets  # noqa: F401
+    from .config import ConfigError
+    from .vehicle.sweep import load_grid_spec, vehicle_grid
+
+    folder = os.path.dirname(os.path.abspath(out_csv))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+        raise UserError(f"--out: folder {folder} does not exist or is not writable")
+    try:
+        base, axes = load_grid_spec(spec)
+        df = vehicle_grid(base, axes)
+    except (ConfigError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    df.to_csv(out_csv, index=False, float_format="%.9g")
+    _console().print(f"{len(df)} vehicle runs; wrote {out_csv}")
+
+
 # ---------------------------------------------------------------- identification (issue #3)
 @main.command()
 @click.option("--v0", "v0", required=True, type=float,

@@ -101,3 +101,32 @@ def test_cli_bad_vehicle_config_exits_2_and_writes_nothing(tmp_path):
     assert res.output.startswith("error: ") and "nominal_radius" in res.output
     assert "Traceback" not in res.output
     assert not out.exists()
+
+
+def test_cli_vehicle_grid(tmp_path):
+    spec = tmp_path / "grid.toml"
+    spec.write_text(BASE.replace("preset", "[base]\npreset", 1) + """preset_options = { controller = "pi" }
+[base.run]
+max_time = 20.0
+[base.vehicle]
+axle_count = 2
+[[grid]]
+parameter = "estimator.kind"
+values = ["ideal", "fastest_axle"]
+[[grid]]
+parameter = "vehicle.pitch_height"
+values = [0.0, 1.5]
+""")
+    out = tmp_path / "grid.csv"
+    res = CliRunner().invoke(main, ["vehicle-grid", str(spec), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(out)
+    assert len(df) == 4 and {"axle2_peak_slip_ratio", "estimator_max_error_m_s"} <= set(df)
+    assert (df[df["estimator.kind"] == "ideal"]["estimator_max_error_m_s"] == 0).all()
+    # a bad value of an axis: exit 2, the axis named, nothing written
+    spec.write_text(spec.read_text().replace("[0.0, 1.5]", "[0.0, 9.0]"))
+    out2 = tmp_path / "bad.csv"
+    res = CliRunner().invoke(main, ["vehicle-grid", str(spec), "--out", str(out2)])
+    assert res.exit_code == 2 and res.output.startswith("error: ")
+    assert "vehicle.pitch_height" in res.output and "9.0" in res.output
+    assert not out2.exists()

@@ -113,3 +113,31 @@ def vehicle_grid(base, axes, parallel=True):
             for q, name in enumerate(AXLE_METRICS):
                 row[f"axle{i + 1}_{name}"] = axle_metrics[r, i, q]
     return pd.DataFrame(rows)
+
+
+def load_grid_spec(path):
+    """A vehicle grid spec: ``[base]`` (a vehicle configuration) and ``[[grid]]`` tables
+    with ``parameter`` and ``values``; returns ``(base, axes)`` (ConfigError if malformed)."""
+    raw = read_toml(path=path)
+    extra = sorted(set(raw) - {"base", "grid", "name"})
+    if extra:
+        raise ConfigError(f"{path}: {extra[0]}: unknown field (allowed: name, base, grid)")
+    base = raw.get("base")
+    if not isinstance(base, dict):
+        raise ConfigError(f"{path}: base: a table (the vehicle configuration) is required")
+    grid = raw.get("grid")
+    if not isinstance(grid, list) or not grid:
+        raise ConfigError(f"{path}: grid: at least one [[grid]] table is required")
+    axes = {}
+    for i, axis in enumerate(grid):
+        if not isinstance(axis, dict) or set(axis) != {"parameter", "values"}:
+            raise ConfigError(f"{path}: grid[{i}]: needs exactly 'parameter' and 'values'")
+        name, values = axis["parameter"], axis["values"]
+        if not isinstance(name, str) or not isinstance(values, list) or not values:
+            raise ConfigError(f"{path}: grid[{i}]: parameter must be a path and values a "
+                              f"non-empty list")
+        if name in axes:
+            raise ConfigError(f"{path}: grid[{i}].parameter: {name!r} is given twice")
+        _tokens(name)
+        axes[name] = values
+    return base, axes
