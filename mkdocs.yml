@@ -75,6 +75,8 @@ nav:
       - FMI co-simulation: fmi.md
   - User guide:
       - Configuration files: configuration.md
+      - The braked vehicle: vehicle.md
+      - Railway adhesion models: adhesion.md
       - Identification: identification.md
       - Sweeps: sweeps.md
       - Performance: performance.md
@@ -90,6 +92,7 @@ nav:
       - Components, layouts, dispatch: reference/components.md
       - Adhesion models: reference/adhesion.md
       - Controllers: reference/controllers.md
+      - The braked vehicle: reference/vehicle.md
       - Plant, actuator, sensors, observer: reference/plant.md
       - Loop design: reference/design.md
       - python-control models: reference/control.md

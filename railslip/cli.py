@@ -141,11 +141,19 @@ def simulate(config, out_dir, dt, seed, no_plots):
     Writes into OUT: metrics.csv (one row), timeseries.csv (every 10 ms unless
     run.record_interval says otherwise), scenario.json (every resolved
     parameter) and summary.png.
+
+    A vehicle configuration (with [vehicle] axle_count or [[vehicle.axles]],
+    [track] or [estimator]; docs/vehicle.md, examples/vehicle-4axle.toml) runs
+    the N-axle vehicle and writes metrics.csv, axle_metrics.csv, timeseries.csv
+    (a column per channel and axle), scenario.json and vehicle.png.
     """
     from . import presets  # noqa: F401  (registers the presets)
-    from .config import ConfigError, load_config
+    from .config import ConfigError, load_config, read_toml
+    from .vehicle.config import is_vehicle_config
 
     try:
+        if is_vehicle_config(read_toml(path=config)):  # [vehicle] axles, [track], [estimator]
+            return _simulate_vehicle(config, out_dir, dt, seed, no_plots)
         scenario = load_config(config, record_interval_default=0.01)
         if dt is not None:
             _check_dt(dt)
@@ -168,6 +176,62 @@ def simulate(config, out_dir, dt, seed, no_plots):
     if not result.success:
         sys.exit(1)
 
+
+
+def _simulate_vehicle(config, out_dir, dt, seed, no_plots):
+    """``simulate`` of a vehicle configuration (docs/vehicle.md)."""
+    from .config import ConfigError
+    from .vehicle.cli import write_vehicle_outputs
+    from .vehicle.config import load_vehicle_config
+    from .vehicle.simulation import simulate_vehicle
+
+    try:
+        vs = load_vehicle_config(config, record_interval_default=0.01)
+        if dt is not None:
+            _check_dt(dt)
+            vs = vs.replace(dt=dt)
+        if seed is not None:
+            vs = vs.replace(seed=seed)
+    except (ConfigError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    _make_out_dir(out_dir)
+    con = _console()
+    con.print(f"simulating {vs.name} ({vs.vehicle.axle_count} axles) ...")
+    result = simulate_vehicle(vs)
+    write_vehicle_outputs(result, out_dir, plots=not no_plots)
+    for i, a in enumerate(result.axle_metrics):
+        con.print(f"axle {i + 1}: peak slip {a['peak_slip_ratio']:.3f}, mean mu "
+                  f"{a['mean_adhesion_coefficient']:.4f}, locks {a['wheel_lock_events']}")
+    con.print(result.summary())
+    con.print(f"wrote results to {out_dir}/")
+    if not result.success:
+        sys.exit(1)
+
+
+@main.command("vehicle-grid", short_help="Grid sweep of a vehicle configuration.")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--out", "out_csv", required=True, type=click.Path(dir_okay=False),
+              help="CSV of the results: one row per run (the axis values, the vehicle's and "
+                   "every axle's metrics)")
+def vehicle_grid_cmd(spec, out_csv):
+    """Run the Cartesian product of the [[grid]] axes over the vehicle configuration in
+    [base] (docs/vehicle.md): any key is an axis (vehicle.axles[2].wheel_radius,
+    track.patches[0].length, estimator.kind, adhesion.k_a, ...). Every run is checked
+    before any runs; the runs share the compiled vehicle batch."""
+    from . import presets  # noqa: F401
+    from .config import ConfigError
+    from .vehicle.sweep import load_grid_spec, vehicle_grid
+
+    folder = os.path.dirname(os.path.abspath(out_csv))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+        raise UserError(f"--out: folder {folder} does not exist or is not writable")
+    try:
+        base, axes = load_grid_spec(spec)
+        df = vehicle_grid(base, axes)
+    except (ConfigError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    df.to_csv(out_csv, index=False, float_format="%.9g")
+    _console().print(f"{len(df)} vehicle runs; wrote {out_csv}")
 
 
 # ---------------------------------------------------------------- identification (issue #3)

@@ -215,8 +215,14 @@ def operating_point(sys, speed, slip_ratio, params=None):
     probe = sys.output(0.0, x, [0.0], params=p)
     radius = (speed - probe[2])  # sigma = v - r * 1
     x[1] = (1.0 - slip_ratio) * speed / radius
-    if sys.nstates == 3:  # steady deflection: dz/dt = 0 at frozen sigma and r w
+    if sys.nstates == 3:  # steady internal state: dz/dt = 0 at frozen sigma and r w
         lo, hi = 0.0, 1.0
+        x[2] = hi
+        for _ in range(80):  # a bracket (the state may be an energy per metre, not a length)
+            if sys.dynamics(0.0, x, [0.0], params=p)[2] <= 0.0:
+                break
+            lo, hi = hi, 2.0 * hi
+            x[2] = hi
         for _ in range(200):  # dz/dt is decreasing in z: bisection
             x[2] = 0.5 * (lo + hi)
             if sys.dynamics(0.0, x, [0.0], params=p)[2] > 0.0:
