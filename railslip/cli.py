@@ -10,19 +10,13 @@ import time
 
 import click
 
+from .cli_errors import OneLineGroup, UserError
+from .outputs import OutputError, check_out_dir, check_out_file, make_out_dir
 from .validation import check_number
 import numpy as np
 
-DT_HELP = "control sample and integration step [s]; the actuator dead time (0.15 s) must be a whole number of steps"
-
-
-class UserError(click.ClickException):
-    """A bad input: printed as 'error: ...' with exit code 2, no traceback."""
-
-    exit_code = 2
-
-    def show(self, file=None):
-        click.echo(f"error: {self.format_message()}", err=True)
+DT_HELP = ("control sample and integration step [s], at most 0.01; the actuator dead time "
+           "must be a whole number of steps")
 
 
 def _console():
@@ -31,26 +25,33 @@ def _console():
     return Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 
 
-def _make_out_dir(out_dir):
-    """Create the output folder once the inputs are known good; refuse an unusable one."""
+def _make_out_dir(out_dir, option="--out"):
+    """Create the output folder once there is something to write."""
     try:
-        os.makedirs(out_dir, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"--out: cannot create folder {out_dir}: {exc.strerror}") from None
-    if not os.access(out_dir, os.W_OK):
-        raise UserError(f"--out: folder {out_dir} is not writable")
+        return make_out_dir(out_dir, option)
+    except OutputError as exc:
+        raise UserError(str(exc)) from None
 
 
-def _check_dt(dt):
-    if not (0 < dt <= 0.01):
-        raise UserError(f"--dt: must be in (0, 0.01] s, got {dt}")
-    n = 0.15 / dt
-    if abs(n - round(n)) > 1e-6:
-        raise UserError(f"--dt: the actuator dead time 0.15 s must be a whole number of steps "
-                        f"(e.g. 0.001, 0.0005, 0.00025), got {dt}")
+def _check_out(path, option="--out", folder=True):
+    """Refuse an unusable output before any work (one helper for every command)."""
+    try:
+        return check_out_dir(path, option) if folder else check_out_file(path, option)
+    except OutputError as exc:
+        raise UserError(str(exc)) from None
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def _check_dt(dt, dead_time):
+    """``--dt`` against the dead time of the case being run (the one rule of rules.py)."""
+    from .rules import check_time_step
+
+    try:
+        return check_time_step(dt, dead_time, "--dt")
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
+@click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="railslip")
 def main():
     """railslip: wheel-slip brake control of railway vehicles.
@@ -77,10 +78,13 @@ def reproduce(out_dir, dt, seed, no_plots):
     table5.csv, timeseries_<controller>_<design>.csv (every 10 ms) and
     fig17..fig21 PNG figures.
     """
-    _check_dt(dt)
+    from . import presets  # noqa: F401  (registers the presets)
+    from .scenario import get_scenario
+
+    _check_dt(dt, get_scenario("paper-section7").actuator.dead_time)
     from .reproduce import findings, relative_difference, run_cases, table5_rows, write_outputs
 
-    _make_out_dir(out_dir)
+    _check_out(out_dir)
     con = _console()
     t0 = time.perf_counter()
     results = run_cases(dt=dt, seed=seed, record_interval=0.01,
@@ -89,6 +93,7 @@ def reproduce(out_dir, dt, seed, no_plots):
     _print_table5(con, rows, relative_difference)
     for name, ok in findings(rows).items():
         con.print(f"  [{'green' if ok else 'red'}]{'yes' if ok else 'NO '}[/] {name}")
+    _make_out_dir(out_dir)
     written = write_outputs(results, out_dir, plots=not no_plots)
     con.print(f"wrote {len(written)} files to {out_dir}/ in {time.perf_counter() - t0:.1f} s")
     if not all(r["success"] for r in rows):
@@ -134,7 +139,7 @@ def simulate(config, out_dir, dt, seed, no_plots):
     try:
         scenario = load_config(config, record_interval_default=0.01)
         if dt is not None:
-            _check_dt(dt)
+            _check_dt(dt, scenario.actuator.dead_time)
             scenario = scenario.replace(dt=dt)
         if seed is not None:
             scenario = scenario.replace(seed=seed)
@@ -145,10 +150,14 @@ def simulate(config, out_dir, dt, seed, no_plots):
     from .scenario import scenario_to_dict
     from .simulation import simulate as run
 
-    _make_out_dir(out_dir)
+    _check_out(out_dir)
     con = _console()
     con.print(f"simulating {scenario.name} ...")
-    result = run(scenario)
+    try:
+        result = run(scenario)
+    except ValueError as exc:  # the record would not fit (rules.check_record_size)
+        raise UserError(str(exc)) from None
+    _make_out_dir(out_dir)
     m = result.metrics
     keys = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s", "brake_work_J",
             "slip_mae", "peak_slip_ratio", "wheel_lock_events", "stopped", "end_time_s")
@@ -236,9 +245,8 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
         setup = RigSetup(**options)
     except (ValueError, TypeError) as exc:
         raise UserError(str(exc)) from None
-    folder = os.path.dirname(os.path.abspath(out_csv))
-    if not os.path.isdir(folder):
-        raise UserError(f"--out: folder {folder} does not exist")
+    _check_out(out_csv, folder=False)
+    _check_out(os.path.splitext(out_csv)[0] + ".json", "--out (its .json sidecar)", folder=False)
     record = run_rig(setup)
     csv_path, json_path = record.write(out_csv)
     con = _console()
@@ -320,8 +328,7 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
         raise UserError(str(exc)) from None
     if bin_width * 8 > max_slip:
         raise UserError(f"--bin-width: at most max-slip / 8 = {max_slip / 8:g}, got {bin_width}")
-    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
-        raise UserError(f"--out: {out_dir} exists and is not a folder")
+    _check_out(out_dir)
     seen = {}
     for f in files:
         key = os.path.realpath(f)
@@ -444,14 +451,7 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
 def _check_sweep_out(out, fig_dir, plots):
     """Refuse an unusable --out (and --figures) before a sweep computes anything."""
     folder = os.path.dirname(os.path.abspath(out))
-    _make_out_dir(folder)
-    probe = os.path.join(folder, f".railslip-write-test-{os.getpid()}")
-    try:
-        with open(probe, "w"):
-            pass
-        os.remove(probe)
-    except OSError as exc:
-        raise UserError(f"--out: folder {folder} is not writable: {exc.strerror}") from None
+    _check_out(out, folder=False) if os.path.isdir(folder) else _check_out(folder)
     stem = os.path.splitext(out)[0]
     parts = out + ".parts"
     if os.path.exists(parts) and not os.path.isdir(parts):

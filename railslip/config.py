@@ -6,6 +6,7 @@ is documented in docs/configuration.md; ``examples/`` holds commented files.
 Errors name the field and its allowed range (:class:`ConfigError`), and are
 raised before anything runs or is written.
 """
+import math
 import tomllib
 from dataclasses import fields, replace
 from typing import Dict, List, Literal, Optional
@@ -19,6 +20,7 @@ from .measurement import Sensors
 from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .scenario import SCENARIOS, Event, Scenario, get_scenario
+from .rules import check_time_step
 from .units import kmh_to_ms
 
 
@@ -32,12 +34,12 @@ class _Section(BaseModel):
 
 
 class RunSection(_Section):
-    dt: Optional[float] = Field(None, gt=0, le=0.1, description="step [s]")
+    dt: Optional[float] = Field(None, description="step [s]; range: rules.check_time_step")
     max_time: Optional[float] = Field(None, gt=0, le=1e5, description="[s]")
     initial_speed_kmh: Optional[float] = Field(None, gt=0, le=720)
     stop_speed_kmh: Optional[float] = Field(None, ge=0, le=720)
     design_speed_kmh: Optional[float] = Field(None, gt=0, le=720)
-    seed: Optional[int] = Field(None, ge=0)
+    seed: Optional[int] = Field(None, ge=0, le=2 ** 64 - 1)
     record_interval: Optional[float] = Field(None, ge=0, le=0.01,
                                              description="[s], at most 10 ms")
     lock_threshold: Optional[float] = Field(None, gt=0, le=1)
@@ -94,15 +96,20 @@ class NoiseSection(_Section):
 
 
 class ModelSection(BaseModel):
-    """An adhesion model: ``model`` plus that model's parameters."""
+    """An adhesion model: ``model`` plus that model's parameters.
 
-    model_config = ConfigDict(extra="allow")
-    model: str
+    With a preset, ``model`` may be left out: the keys then override the
+    preset's model key by key.
+    """
+
+    model_config = ConfigDict(extra="allow", strict=True)
+    model: Optional[str] = None
 
 
 class ControllerSection(BaseModel):
-    model_config = ConfigDict(extra="allow")
-    type: str
+    # with a preset, ``type`` may be left out: the keys override the preset's controller
+    model_config = ConfigDict(extra="allow", strict=True)
+    type: Optional[str] = None
     design_model: Optional[ModelSection | str] = None
     reference_slip: Optional[Dict[str, float]] = None
 
@@ -131,18 +138,41 @@ class Config(_Section):
 
 def _pydantic_message(err):
     first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
+    loc = ""
+    for part in first["loc"]:
+        if isinstance(part, int):
+            loc += f"[{part}]"
+        elif part not in ("str", "ModelSection"):  # members of a Union
+            loc += f".{part}" if loc else str(part)
     if first["type"] == "extra_forbidden":
         return f"{loc}: unknown field"
+    if first["type"] == "missing":
+        return f"{loc}: required"
     got = first.get("input")
+    if isinstance(got, float) and math.isnan(got):
+        return f"{loc}: not a number (NaN); {first['msg'].removeprefix('Input ')}"
+    if isinstance(got, float) and math.isinf(got):
+        return f"{loc}: infinite ({got!r}); {first['msg'].removeprefix('Input ')}"
+    if isinstance(got, (dict, list)):
+        return f"{loc}: {first['msg']}"
     return f"{loc}: {first['msg']} (got {got!r})"
 
 
-def _model(section, where):
-    data = section if isinstance(section, dict) else (
-        {"model": section} if isinstance(section, str) else section.model_dump())
-    name = data.pop("model")
-    if name not in ADHESION_MODELS:
+def _model(section, where, base=None):
+    """An adhesion model from a table or a name; a table without ``model`` (or with the
+    base's) overrides the ``base`` model key by key."""
+    if isinstance(section, str):
+        data = {"model": section}
+    else:
+        data = dict(section) if isinstance(section, dict) else section.model_dump()
+    name = data.pop("model", None)
+    if base is not None and not isinstance(section, str) and name in (None, base.name):
+        data = {**{k: v for k, v in base.to_dict().items() if k != "model"}, **data}
+        name = base.name
+    if name is None:
+        raise ConfigError(f"{where}.model: required (one of "
+                          f"{', '.join(sorted(ADHESION_MODELS))})")
+    if not isinstance(name, str) or name not in ADHESION_MODELS:
         raise ConfigError(f"{where}.model: unknown adhesion model {name!r}; allowed: "
                           f"{', '.join(sorted(ADHESION_MODELS))}")
     allowed = {f.name for f in fields(ADHESION_MODELS[name])}
@@ -171,21 +201,30 @@ def _dataclass(cls, base, section, where):
 
 def scenario_from_config(cfg: Config) -> Scenario:
     """Build a :class:`Scenario` from a parsed configuration (raises :class:`ConfigError`)."""
-    adhesion = _model(cfg.adhesion, "adhesion") if cfg.adhesion is not None else None
-    controller = _controller(cfg.controller) if cfg.controller is not None else None
     if cfg.preset is not None:
         if cfg.preset not in SCENARIOS:
             raise ConfigError(f"preset: unknown preset {cfg.preset!r}; allowed: "
                               f"{', '.join(sorted(SCENARIOS))}")
         opts = _overrides(cfg.preset_options) if cfg.preset_options else {}
+        _check_preset_conflicts(opts, cfg.controller)
         try:
             base = get_scenario(cfg.preset, **opts)
         except (ValueError, TypeError) as exc:
             raise ConfigError(f"preset_options: {exc}") from None
     else:
+        if cfg.preset_options is not None:
+            raise ConfigError("preset_options: only with a preset (add preset = "
+                              f"\"{next(iter(sorted(SCENARIOS)), 'paper-section7')}\" or remove "
+                              "[preset_options])")
         if cfg.adhesion is None or cfg.controller is None:
             raise ConfigError("adhesion and controller: required when no preset is given")
         base = None
+    # with a preset, a section's keys override the preset's key by key (as a sweep's
+    # parameter path into them does); a different model or controller type replaces it
+    adhesion = (_model(cfg.adhesion, "adhesion", base.adhesion if base else None)
+                if cfg.adhesion is not None else None)
+    controller = (_controller(cfg.controller, base.controller if base else None)
+                  if cfg.controller is not None else None)
 
     changes = {}
     vehicle_keys = {f.name for f in fields(Vehicle)}
@@ -212,12 +251,15 @@ def scenario_from_config(cfg: Config) -> Scenario:
         for cond, level in cfg.rail.levels.items():
             if not level > 0:
                 raise ConfigError(f"rail.levels.{cond}: must be > 0 (got {level!r})")
-        changes["rail_levels"] = dict(cfg.rail.levels)
+        changes["rail_levels"] = {**(base.rail_levels if base else {}), **cfg.rail.levels}
     if cfg.rail.initial is not None:
         changes["initial_rail"] = cfg.rail.initial
     if cfg.events is not None:
         events = []
         for i, ev in enumerate(cfg.events):
+            if ev.mass is None and ev.normal_force is None and ev.rail is None:
+                raise ConfigError(f"events[{i}]: changes nothing; give mass, normal_force "
+                                  "and/or rail besides time")
             try:
                 events.append(Event(**_overrides(ev)))
             except ValueError as exc:
@@ -229,6 +271,18 @@ def scenario_from_config(cfg: Config) -> Scenario:
     if run.stop_speed_kmh is not None and run.stop_speed_kmh >= initial_kmh:
         raise ConfigError(f"run.stop_speed_kmh: must be below the initial speed "
                           f"({initial_kmh:g} km/h), got {run.stop_speed_kmh!r}")
+    if run.stop_speed_kmh is None:
+        stop_kmh = base.stop_speed * 3.6 if base else Scenario.stop_speed * 3.6
+        if stop_kmh >= initial_kmh:
+            origin = "the preset's" if base else "the default"
+            raise ConfigError(f"run.initial_speed_kmh: must be above the stop speed "
+                              f"({stop_kmh:g} km/h, {origin} run.stop_speed_kmh), got "
+                              f"{initial_kmh:g}; set run.stop_speed_kmh below it too")
+    dt = run.dt if run.dt is not None else (base.dt if base else Scenario.dt)
+    try:
+        check_time_step(dt, changes["actuator"].dead_time, "run.dt")
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     for key, target, conv in (("dt", "dt", float), ("max_time", "max_time", float),
                               ("initial_speed_kmh", "initial_speed", kmh_to_ms),
                               ("stop_speed_kmh", "stop_speed", kmh_to_ms),
@@ -251,29 +305,83 @@ def scenario_from_config(cfg: Config) -> Scenario:
             return Scenario(**changes)
         return replace(base, **changes)
     except (ValueError, TypeError) as exc:
-        raise ConfigError(str(exc)) from None
+        raise ConfigError(_user_terms(str(exc))) from None
 
 
-def _controller(section):
+# Scenario fields as a configuration file names them (messages speak the user's keys)
+_USER_KEYS = {"dt": "run.dt", "max_time": "run.max_time", "seed": "run.seed",
+              "lock_threshold": "run.lock_threshold", "record_interval": "run.record_interval",
+              "random_force_std": "noise.random_force_std",
+              "random_force_interval": "noise.random_force_interval",
+              "normal_force": "vehicle.normal_force", "rail_levels.": "rail.levels."}
+
+
+def _user_terms(msg):
+    """A Scenario message in the configuration's keys (``dt ...`` -> ``run.dt ...``)."""
+    for internal, key in _USER_KEYS.items():
+        if msg.startswith(internal) and (internal.endswith(".") or
+                                         msg[len(internal):len(internal) + 1] in (" ", ":")):
+            return key + msg[len(internal):]
+    if msg.startswith("rail condition "):
+        return "rail.initial / events[].rail: " + msg
+    return msg
+
+
+def _check_preset_conflicts(opts, section):
+    """``preset_options`` and ``[controller]`` must not say different things."""
+    if section is None:
+        return
+    kind = section.type
+    if opts.get("controller") is not None and kind is not None and kind != opts["controller"]:
+        raise ConfigError(f"controller.type: {kind!r} conflicts with preset_options.controller "
+                          f"= {opts['controller']!r}; give the controller in one place")
+    design = section.design_model
+    name = design if isinstance(design, str) else getattr(design, "model", None)
+    if opts.get("design_model") is not None and name is not None \
+            and name != opts["design_model"]:
+        raise ConfigError(f"controller.design_model: {name!r} conflicts with "
+                          f"preset_options.design_model = {opts['design_model']!r}; give the "
+                          "design model in one place")
+
+
+def _controller(section, base=None):
+    """The controller of ``[controller]``; without ``type`` (or with the base's), its keys
+    override the ``base`` controller key by key."""
     data = section.model_dump()
     kind = data.pop("type")
-    if kind not in CONTROLLERS:
+    design = data.pop("design_model")
+    reference = data.pop("reference_slip")
+    merge = base is not None and kind in (None, base.name)
+    if kind is None and not merge:
+        raise ConfigError(f"controller.type: required (one of {', '.join(sorted(CONTROLLERS))})")
+    if not merge and kind not in CONTROLLERS:
         raise ConfigError(f"controller.type: unknown controller {kind!r}; allowed: "
                           f"{', '.join(sorted(CONTROLLERS))}")
-    design = data.pop("design_model")
-    if design is None:
-        raise ConfigError("controller.design_model: required (a model name or table)")
-    data["design_model"] = _model(design if isinstance(design, (str, dict)) else dict(design),
-                                  "controller.design_model")
-    allowed = {f.name for f in fields(CONTROLLERS[kind])}
+    if merge:
+        kind = base.name
+        if design is None:
+            data["design_model"] = base.design_model
+        else:
+            data["design_model"] = _model(design, "controller.design_model",
+                                          base=base.design_model)
+        if reference is not None:
+            data["reference_slip"] = {**dict(base.reference_slip or {}), **reference}
+        preset = {f.name: getattr(base, f.name) for f in fields(base)}
+        allowed = set(preset)
+    else:
+        if design is None:
+            raise ConfigError("controller.design_model: required (a model name or table)")
+        data["design_model"] = _model(design, "controller.design_model")
+        if reference is not None:
+            data["reference_slip"] = reference
+        preset = {}
+        allowed = {f.name for f in fields(CONTROLLERS[kind])}
     for key in data:
         if key not in allowed:
             raise ConfigError(f"controller.{key}: unknown parameter of controller {kind!r}; "
                               f"allowed: {', '.join(sorted(allowed))}")
-    if data.get("reference_slip") is None:
-        data.pop("reference_slip", None)
     try:
-        return get_controller(kind, **data)
+        return get_controller(kind, **{**preset, **data})
     except (ValueError, TypeError) as exc:
         msg = str(exc)
         raise ConfigError(msg if msg.startswith("controller") else f"controller: {msg}") from None

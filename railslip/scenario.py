@@ -17,6 +17,7 @@ from .measurement import Sensors
 from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .units import GRAVITY
+from .rules import check_time_step
 from .validation import check_number
 
 SCENARIOS = {}
@@ -149,7 +150,7 @@ class Scenario:
             raise TypeError("scenario.controller must be a Controller (see get_controller)")
         object.__setattr__(self, "events", tuple(sorted(self.events, key=lambda e: e.time)))
         object.__setattr__(self, "rail_levels", dict(self.rail_levels))
-        check_number("dt", self.dt, 0.0, 0.1, low_open=True)
+        check_time_step(self.dt, self.actuator.dead_time, "dt")  # the one rule (rules.py)
         check_number("initial_speed", self.initial_speed, 0.0, 200.0, low_open=True)
         check_number("max_time", self.max_time, 0.0, 1e5, low_open=True)
         check_number("stop_speed", self.stop_speed, 0.0, self.initial_speed, high_open=True)

@@ -1,8 +1,9 @@
 """Run a :class:`~railslip.scenario.Scenario`: prepare the kernel's inputs, wrap its outputs."""
 import numpy as np
 
-from .engine import CHANNELS, METRICS, N_CHANNELS, N_METRICS, STATUS_NONFINITE, \
-    STATUS_TIMEOUT, run_kernel
+from .engine import CHANNELS, METRICS, N_CHANNELS, N_METRICS, R_RECORD_EVERY, \
+    STATUS_NONFINITE, STATUS_TIMEOUT, run_kernel
+from .rules import check_record_size, check_run_size
 from .result import SimulationResult
 
 
@@ -60,11 +61,26 @@ def simulate(scenario, record=True):
     -------
     SimulationResult
     """
+    sc = scenario
+    check_run_size(sc.max_time, sc.dt, sc.random_force_std, sc.random_force_interval,
+                   sc.actuator.dead_time)
     inputs, rows = kernel_inputs(scenario, record)
-    data = np.zeros((rows, N_CHANNELS))
     metrics = np.zeros(N_METRICS)
+    if rows > EXACT_RECORD_ROWS:
+        # The worst case (max_time) can be far longer than the run: a metrics-only pass
+        # (constant memory, same result) gives the run's length, then the record is
+        # allocated exactly. The kernel is deterministic, so both passes agree.
+        run_kernel(*inputs, np.zeros((0, N_CHANNELS)), metrics)
+        rec_every = int(inputs[0][R_RECORD_EVERY])
+        rows = (int(metrics[METRICS.index("steps")]) - 1) // rec_every + 1
+    check_record_size(rows, N_CHANNELS)
+    data = np.zeros((rows, N_CHANNELS))
     n = run_kernel(*inputs, data, metrics)
     return SimulationResult.from_kernel(scenario, data[:n], metrics)
+
+
+EXACT_RECORD_ROWS = 200_000
+"""Above this many worst-case rows, :func:`simulate` sizes the record from a first pass."""
 
 
 __all__ = ["CHANNELS", "METRICS", "STATUS_NONFINITE", "STATUS_TIMEOUT", "kernel_inputs",
