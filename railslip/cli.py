@@ -409,7 +409,13 @@ Examples:
 @click.option("--overwrite", is_flag=True,
               help="discard results of a different sweep found at OUT")
 @click.option("--quiet", is_flag=True, help="no progress bar and no summary tables")
-def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrite, quiet):
+@click.option("--yes", is_flag=True,
+              help="run a sweep of more than 1,000,000 runs (refused without it)")
+@click.option("--progress-interval", default=10.0, show_default=True,
+              type=click.FloatRange(min=0.1, max=86400),
+              help="seconds between progress lines when stdout is not a terminal [s]")
+def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrite, quiet, yes,
+          progress_interval):
     """Run a grid and/or Monte-Carlo sweep defined in SPEC (TOML; docs/sweeps.md).
 
     SPEC holds a base configuration (a [base] table, exactly what a 'railslip
@@ -430,9 +436,12 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
 
     if not str(out).endswith(".parquet"):
         raise UserError(f"--out: must be a .parquet file, got {out!r}")
+    from .sweep.budget import check_cap, estimate
+
     try:
         plan = load_spec(spec)
-    except SpecError as exc:
+        check_cap(estimate(plan, 1), yes)
+    except (SpecError, ValueError) as exc:
         raise UserError(str(exc)) from None
     client = None
     if scheduler:
@@ -442,7 +451,7 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
             raise UserError(str(exc)) from None
     try:
         _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
-               quiet)
+               quiet, progress_interval)
     finally:
         if client is not None:
             client.close()
@@ -469,15 +478,18 @@ def _check_sweep_out(out, fig_dir, plots):
 
 
 def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
-           quiet):
+           quiet, progress_interval=10.0):
     from .sweep import StoreError, print_summary, run_sweep, summarize, write_figures
     from .sweep import write_provenance
     from .sweep.runner import default_workers, effective_workers
 
     _check_sweep_out(out, fig_dir, not no_plots)
     con = _console()
+    from .sweep.budget import estimate
+
     if scheduler:
         where = scheduler
+        n = max(1, sum(client.nthreads().values())) if client is not None else 1
     else:
         n = effective_workers(workers)
         where = f"{n} local thread(s)"
@@ -486,8 +498,15 @@ def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots,
     if not quiet:
         con.print(f"sweep {plan.name!r}: {plan.total} runs ({plan.n_groups} group(s) x "
                   f"{plan.runs_per_group}) on {where}")
+        con.print(f"estimate: {estimate(plan, n).text(n)}")
     progress_cb, progress = None, None
-    if not quiet:
+    if not quiet and not con.is_terminal:  # a log: plain lines at a steady interval
+        from .sweep.progress import LineProgress
+
+        progress = LineProgress(lambda line: click.echo(line), progress_interval)
+        progress_cb = progress
+        progress.start()
+    elif not quiet:
         from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
                                    TextColumn, TimeElapsedColumn, TimeRemainingColumn)
         from rich.text import Text

@@ -16,10 +16,14 @@ import os
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .execute import execute_chunk, prepare_chunk, run_chunk_remote
 from .store import ChunkStore
 
 DEFAULT_CHUNK = 100
+PROBE_TIMEOUT = 5.0
+"""Seconds a --scheduler address has to connect and send its Dask handshake."""
 
 
 class SchedulerError(ValueError):
@@ -52,6 +56,12 @@ def connect(scheduler, timeout="10s"):
     except ImportError:  # pragma: no cover
         raise SchedulerError("--scheduler needs dask.distributed: "
                              "pip install 'railslip[distributed]'") from None
+    from .probe import ProbeError, probe_scheduler
+
+    try:  # bounded connect and handshake first: Client alone can hang or over-allocate
+        probe_scheduler(scheduler, timeout=PROBE_TIMEOUT)
+    except ProbeError as exc:
+        raise SchedulerError(f"--scheduler: {exc}") from None
     try:
         return Client(scheduler, timeout=timeout)
     except (ValueError, TypeError, OSError, TimeoutError) as exc:
@@ -63,6 +73,30 @@ def chunks_of(indices, size):
     """Split sorted run indices into lists of at most ``size``."""
     indices = sorted(indices)
     return [indices[i:i + size] for i in range(0, len(indices), size)]
+
+
+def missing_chunks(total, done, size, block=65536):
+    """Lists of at most ``size`` run indices in ``range(total)`` not in ``done``, lazily.
+
+    Memory is flat in ``total``: indices are made a block at a time (a 2.5e8-run
+    sweep is never listed up front). ``done`` is a sorted int64 array.
+    """
+    done = np.asarray(done, dtype=np.int64)
+    buf, start = [], 0
+    block = max(block, size)
+    for a in range(0, total, block):
+        b = min(a + block, total)
+        idx = np.arange(a, b, dtype=np.int64)
+        lo, hi = np.searchsorted(done, [a, b])
+        if hi > lo:
+            idx = idx[~np.isin(idx, done[lo:hi], assume_unique=True)]
+        buf = buf[start:] + idx.tolist()
+        start = 0
+        while len(buf) - start >= size:
+            yield buf[start:start + size]
+            start += size
+    if len(buf) > start:
+        yield buf[start:]
 
 
 @dataclass
@@ -89,15 +123,33 @@ def _dask(plan, chunks, client):
     from distributed import as_completed
 
     spec_json = json.dumps(plan.raw, sort_keys=True)
-    futures = [client.submit(run_chunk_remote, spec_json, plan.source, c, pure=False,
-                             key=f"railslip-sweep-{plan.fingerprint}-{c[0]}-{time.time_ns()}")
-               for c in chunks]
+    # a bounded window of chunks in flight (twice the cluster's threads), so the
+    # number of futures is flat in the number of runs
+    window = max(4, 2 * sum(client.nthreads().values()))
+    chunks = iter(chunks)
+    pending = set()
+    queue = as_completed()
+
+    def submit():
+        c = next(chunks, None)
+        if c is None:
+            return
+        fut = client.submit(run_chunk_remote, spec_json, plan.source, c, pure=False,
+                            key=f"railslip-sweep-{plan.fingerprint}-{c[0]}-{time.time_ns()}")
+        pending.add(fut)
+        queue.add(fut)
+
     try:
-        for fut in as_completed(futures):
-            yield fut.result()
+        for _ in range(window):
+            submit()
+        for fut in queue:
+            pending.discard(fut)
+            df = fut.result()
             fut.release()
+            submit()
+            yield df
     finally:
-        for fut in futures:
+        for fut in pending:
             fut.cancel()
 
 
@@ -154,14 +206,16 @@ def run_sweep(plan, out, workers=None, scheduler=None, chunk_size=None, overwrit
 
 
 def _run(plan, store, workers, client, chunk_size, on_chunk, progress, t0):
-    done = store.done()
-    todo = [i for i in range(plan.total) if i not in done]
+    done = np.fromiter(store.done(), dtype=np.int64)
+    done.sort()
+    done = done[(done >= 0) & (done < plan.total)]
+    n_todo = plan.total - len(done)
     size = chunk_size or plan.spec.chunk_size or DEFAULT_CHUNK
     if client is None:
         workers = effective_workers(workers)
-        if todo:  # a few chunks at least (progress, resume), each >= 4 runs per thread
-            size = min(size, max(4 * workers, math.ceil(len(todo) / 4)))
-    chunks = chunks_of(todo, size)
+        if n_todo:  # a few chunks at least (progress, resume), each >= 4 runs per thread
+            size = min(size, max(4 * workers, math.ceil(n_todo / 4)))
+    chunks = missing_chunks(plan.total, done, size)
     outcome = SweepOutcome(None, 0, len(done), 0.0)
     if progress:
         progress(len(done), plan.total)

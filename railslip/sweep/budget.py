@@ -1,0 +1,79 @@
+"""What a sweep will cost, told before it starts; a cap on runs without ``--yes``.
+
+The estimate uses the plan only (nothing is run): at most ``run.max_time /
+run.dt`` steps per run of the base configuration, at :data:`STEPS_PER_S_PER_THREAD`
+(the batch engine's measured rate, docs/performance.md), and about
+:data:`BYTES_PER_VALUE` bytes per stored value of a results row.
+"""
+from dataclasses import dataclass
+
+from .execute import METRIC_COLUMNS
+
+MAX_RUNS = 1_000_000
+"""Most runs of a sweep started without ``--yes`` (docs/sweeps.md)."""
+
+STEPS_PER_S_PER_THREAD = 5.0e6
+"""Batch-engine steps per second and thread (measured 4.9e6-7.2e6 on the reference
+machine, docs/performance.md); an estimate, the progress shows the real rate."""
+
+BYTES_PER_VALUE = 8
+"""Bytes per value of a results row on disk (Parquet of float64/int64 columns)."""
+
+MERGE_FACTOR = 3
+"""Copies of the results held in memory while the parts are merged into OUT."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Size of a sweep: runs, steps and the estimated time, disk and memory."""
+
+    runs: int
+    todo: int
+    steps_per_run: float  # upper bound: max_time / dt of the base configuration
+    seconds: float  # upper bound on the compute time of the runs to do
+    disk_bytes: float
+    memory_bytes: float
+
+    def text(self, threads):
+        return (f"{self.runs:,} runs ({self.todo:,} to compute); at most "
+                f"{self.steps_per_run:.3g} steps per run -> at most ~{_duration(self.seconds)} "
+                f"on {threads} thread(s) at ~{STEPS_PER_S_PER_THREAD:.0e} steps/s each; "
+                f"results ~{_size(self.disk_bytes)} on disk, ~{_size(self.memory_bytes)} of "
+                "memory to merge them")
+
+
+def estimate(plan, threads, todo=None):
+    """:class:`Budget` of ``plan`` run on ``threads`` threads (``todo`` runs left)."""
+    todo = plan.total if todo is None else int(todo)
+    sc = plan.base_scenario
+    steps = sc.max_time / sc.dt
+    seconds = todo * steps / (STEPS_PER_S_PER_THREAD * max(1, threads))
+    columns = 4 + len(plan.axes) + 2 + len(METRIC_COLUMNS)  # run, group, sample, seed; status, error
+    row = BYTES_PER_VALUE * columns
+    return Budget(plan.total, todo, steps, seconds, plan.total * row,
+                  plan.total * row * MERGE_FACTOR)
+
+
+def check_cap(budget, yes):
+    """Raise ``ValueError`` if the sweep has more than :data:`MAX_RUNS` runs and not ``yes``."""
+    if budget.runs > MAX_RUNS and not yes:
+        raise ValueError(f"runs: the sweep has {budget.runs:,} runs, more than the "
+                         f"{MAX_RUNS:,} allowed without --yes ({budget.text(1)}); lower runs "
+                         "or the grid, or pass --yes")
+
+
+def _duration(seconds):
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 2 * 3600:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
+def _size(nbytes):
+    for unit, scale in (("TiB", 2 ** 40), ("GiB", 2 ** 30), ("MiB", 2 ** 20), ("KiB", 2 ** 10)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.1f} {unit}"
+    return f"{nbytes:.0f} B"
