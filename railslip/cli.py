@@ -250,6 +250,11 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
     record = run_rig(setup)
     csv_path, json_path = record.write(out_csv)
     con = _console()
+    v_brake = record.braking_speed_kmh
+    if abs(v_brake - v0) > 0.01 * v0:
+        con.print(f"warning: the wheel coasted from {v0:g} to {v_brake:.1f} km/h before the "
+                  f"brake started at {record.setup.brake_start:g} s; the record (and its "
+                  f"sidecar) is a {v_brake:.1f} km/h test on the {v0:g} km/h rail")
     if not np.isfinite(record.release_time):
         con.print("warning: the slip never reached the release threshold before the run ended "
                   "(the rig slowed down or the torque limit was reached first)")
@@ -284,16 +289,21 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
 @click.option("--tau", default=0.05, show_default=True, type=float,
               help="time constant of the adhesion-torque observer's low-pass, eq. (27) [s]")
 @click.option("--bin-width", default=0.01, show_default=True, type=float,
-              help="slip-bin width of the experimental mean curve")
+              help="slip-bin width of the experimental mean curve, from 0.001 to max-slip / 8")
 @click.option("--max-slip", default=0.5, show_default=True, type=float,
               help="top of the fitted slip range")
 @click.option("--min-slip", default=0.1, show_default=True, type=float,
               help="a record whose slip never reaches this is refused (the wheel never slips)")
-@click.option("--max-evaluations", default=2000, show_default=True, type=click.IntRange(min=1),
+@click.option("--max-evaluations", default=2000, show_default=True,
+              type=click.IntRange(min=1, max=1_000_000),
               help="function evaluations allowed per least-squares start")
 @click.option("--no-plots", is_flag=True, help="skip the PNG figures")
+@click.option("--force", is_flag=True,
+              help="fit records that fail a plausibility check (wheel load 1-500 kN, sample "
+                   "interval 1e-5 to 1 s, rolling speeds that agree, a speed that falls, "
+                   "mu in [0, 1]); they are refused by default, naming the likely unit mistake")
 def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia, wheel_radius,
-             viscous, tau, bin_width, max_slip, min_slip, max_evaluations, no_plots):
+             viscous, tau, bin_width, max_slip, min_slip, max_evaluations, no_plots, force):
     """Identify adhesion models from brake-test records (Secs. 4-5, Figs. 13-15, Table 3).
 
     Each FILE is one braking test at one initial braking velocity v0 (read from the
@@ -319,9 +329,9 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
     chosen = list(MODEL_NAMES) if "all" in models else list(dict.fromkeys(models))
     try:
         for name, value in (("--wheel-inertia", wheel_inertia), ("--wheel-radius", wheel_radius),
-                            ("--tau", tau), ("--bin-width", bin_width),
-                            ("--min-slip", min_slip)):
+                            ("--tau", tau), ("--min-slip", min_slip)):
             check_number(name, value, low=0, low_open=True)
+        check_number("--bin-width", bin_width, low=MIN_BIN_WIDTH)
         check_number("--max-slip", max_slip, 0.0, 1.0, True, True)
         check_number("--viscous", viscous, low=0)
     except ValueError as exc:
@@ -343,7 +353,8 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
         result = run_identify(files, chosen, mapping, wheel_inertia=wheel_inertia,
                               viscous_friction=viscous, wheel_radius=wheel_radius,
                               time_constant=tau, bin_width=bin_width, max_slip=max_slip,
-                              min_slip=min_slip, max_evaluations=max_evaluations)
+                              min_slip=min_slip, max_evaluations=max_evaluations,
+                              force=force)
     except RecordError as exc:
         raise UserError(str(exc)) from None
     write_outputs(result, out_dir, plots=not no_plots)
@@ -382,6 +393,9 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
     con.print(f"wrote results to {out_dir}/")
     if failed:
         sys.exit(1)
+
+MIN_BIN_WIDTH = 1e-3
+"""Narrowest slip bin of ``identify`` (500 bins over slip 0-0.5; narrower ones hold noise)."""
 
 SWEEP_EPILOG = """\b
 Examples:

@@ -251,15 +251,32 @@ class RigRecord:
 
         return pd.DataFrame({c: self.measured[c] for c in RIG_COLUMNS})
 
+    @property
+    def braking_speed_kmh(self):
+        """Speed when the brake ramp starts [km/h]: the initial braking velocity of the
+        record written (below ``setup.initial_speed_kmh`` if the wheel coasted long)."""
+        t, v = self.true["time_s"], self.true["speed_m_s"]
+        i = min(int(np.searchsorted(t, self.setup.brake_start - 1e-12)), t.size - 1)
+        return float(v[i]) * 3.6
+
     def metadata(self):
-        """Sidecar content: the true model and parameters, the noise, the rig constants."""
+        """Sidecar content: the true model and parameters, the noise, the rig constants.
+
+        ``initial_speed_kmh`` is the speed when the brake started (what the record
+        shows and ``identify`` reads as v0); ``set_speed_kmh`` is the speed at t = 0,
+        which chose the built-in truth; ``true_peak`` is the truth's peak at the
+        braking speed.
+        """
+        v_brake = self.braking_speed_kmh
         return {"kind": "railslip virtual brake test rig",
                 "columns": {c: _UNITS[c] for c in RIG_COLUMNS},
-                "initial_speed_kmh": self.setup.initial_speed_kmh,
+                "initial_speed_kmh": v_brake,
+                "set_speed_kmh": self.setup.initial_speed_kmh,
                 "true_model": self.setup.truth_model().to_dict(),
+                "true_model_for_kmh": self.setup.initial_speed_kmh,
                 "true_peak": dict(zip(("slip_ratio", "adhesion_coefficient"),
                                       self.setup.truth_model().peak(
-                                          kmh_to_ms(self.setup.initial_speed_kmh),
+                                          kmh_to_ms(v_brake),
                                           normal_force=self.setup.normal_force))),
                 "noise_std": {"speed_m_s": self.setup.noise.speed,
                               "wheel_speed_rad_s": self.setup.noise.wheel_speed,

@@ -88,6 +88,12 @@ class ColumnMapping:
             if key not in QUANTITIES:
                 raise ValueError(f"unknown quantity {key!r}; allowed: {', '.join(QUANTITIES)}")
         cols = {**DEFAULT_COLUMNS, **{k: str(v) for k, v in self.columns.items()}}
+        for q, col in cols.items():
+            others = [p for p, c in cols.items() if c == col and p != q]
+            if others:
+                given = q if q in self.columns else others[0]
+                raise ValueError(f"--column {given}={col}: column {col!r} would hold both "
+                                 f"{q} and {others[0]}; one column per quantity")
         units = {q: normalise_unit(q, self.units.get(q, SI_UNITS[q])) for q in QUANTITIES}
         object.__setattr__(self, "columns", cols)
         object.__setattr__(self, "units", units)
@@ -143,6 +149,36 @@ def read_mapping_file(path):
             raise ValueError(f"{path}: {table} must be a table of quantity = \"name\" strings")
         tables.append(dict(value))
     return tables[0], tables[1]
+
+
+def _read_rows(name):
+    """Header, data rows and the file line of each row; blank lines are skipped but
+    counted, so messages give the line a text editor shows."""
+    header, rows, lines = None, [], []
+    try:
+        with open(name, newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh, skipinitialspace=True)
+            for row in reader:
+                if not any(c.strip() for c in row):
+                    continue
+                if header is None:
+                    header = [c.strip() for c in row]
+                    continue
+                if len(row) != len(header):
+                    raise RecordError(f"{name}: row {len(rows) + 1} (line {reader.line_num}): "
+                                      f"{len(row)} fields, but the header has {len(header)} "
+                                      f"({', '.join(header)})")
+                rows.append([c.strip() for c in row])
+                lines.append(reader.line_num)
+    except UnicodeDecodeError:
+        raise RecordError(f"{name}: not a readable CSV file (not UTF-8 text)") from None
+    except csv.Error as exc:
+        raise RecordError(f"{name}: not a readable CSV file ({exc})") from None
+    except OSError as exc:
+        raise RecordError(f"{name}: cannot read: {exc.strerror}") from None
+    if header is None:
+        raise RecordError(f"{name}: not a readable CSV file (empty: no header line)")
+    return header, rows, lines
 
 
 @dataclass
@@ -209,17 +245,12 @@ def read_record(path, mapping=None, wheel_radius=0.43, max_jitter=0.01):
     name = str(path)
     if not os.path.isfile(name):
         raise RecordError(f"{name}: no such file")
-    try:
-        df = pd.read_csv(name, dtype=str, keep_default_na=False, skipinitialspace=True)
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise RecordError(f"{name}: not a readable CSV file ({exc})") from None
-    with open(name, newline="", encoding="utf-8", errors="replace") as fh:
-        header = [c.strip() for c in next(csv.reader(fh), [])]
+    header, rows, lines = _read_rows(name)
     doubled = sorted({c for c in header if header.count(c) > 1})
     if doubled:
         raise RecordError(f"{name}: row 0 (header, line 1): column(s) "
                           f"{', '.join(repr(c) for c in doubled)} appear more than once")
-    df.columns = [c.strip() for c in df.columns]
+    df = pd.DataFrame(rows, columns=header, dtype=str)
     missing = [f"{mapping.columns[q]!r} ({q})" for q in QUANTITIES
                if mapping.columns[q] not in df.columns]
     if missing:
@@ -236,7 +267,7 @@ def read_record(path, mapping=None, wheel_radius=0.43, max_jitter=0.01):
         bad = np.flatnonzero(~np.isfinite(x))
         if bad.size:
             i = int(bad[0])
-            raise RecordError(f"{name}: row {i + 1} (line {i + 2}): column {col!r} is not a "
+            raise RecordError(f"{name}: row {i + 1} (line {lines[i]}): column {col!r} is not a "
                               f"finite number (got {df[col].iloc[i]!r}); {bad.size} such row(s)")
         factor = UNITS[q][mapping.units[q]]
         if factor == "circumferential":
@@ -249,12 +280,12 @@ def read_record(path, mapping=None, wheel_radius=0.43, max_jitter=0.01):
     if np.any(dts <= 0):
         i = int(np.flatnonzero(dts <= 0)[0]) + 1
         what = "duplicated" if dts[i - 1] == 0 else "decreasing (not monotonic)"
-        raise RecordError(f"{name}: row {i + 1} (line {i + 2}): time is {what}: "
+        raise RecordError(f"{name}: row {i + 1} (line {lines[i]}): time is {what}: "
                           f"{t[i]:.9g} s after {t[i - 1]:.9g} s in the row before")
     neg = np.flatnonzero(values["normal_force"] <= 0)
     if neg.size:
         i = int(neg[0])
-        raise RecordError(f"{name}: row {i + 1} (line {i + 2}): normal force must be > 0, "
+        raise RecordError(f"{name}: row {i + 1} (line {lines[i]}): normal force must be > 0, "
                           f"got {values['normal_force'][i]:.6g} N")
     notes = []
     dt = float(np.median(dts))

@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fitting import MODEL_NAMES, fit_model, speed_dependence
-from .io import ColumnMapping, read_record
+from .io import ColumnMapping, RecordError, read_record
 from .observe import observe
+from .plausibility import check_observed, check_record
 
 
 @dataclass
@@ -83,7 +84,7 @@ def _labels(records):
 
 def identify(paths, models=("beam", "bristle"), mapping=None, wheel_inertia=60.0,
              viscous_friction=0.25, wheel_radius=0.43, time_constant=0.05, bin_width=0.01,
-             max_slip=0.5, min_slip=0.1, max_evaluations=2000):
+             max_slip=0.5, min_slip=0.1, max_evaluations=2000, force=False):
     """Identify adhesion models from brake-test records (one initial speed each).
 
     Parameters
@@ -104,6 +105,10 @@ def identify(paths, models=("beam", "bristle"), mapping=None, wheel_inertia=60.0
         Each record must reach this slip ratio [-].
     max_evaluations : int
         Function evaluations allowed per least-squares start.
+    force : bool
+        Fit records that fail a plausibility check (:mod:`.plausibility`: wheel
+        load, sample interval, torque, rolling speeds, falling speed, mu range);
+        the failed checks become notes. Default: refuse them.
 
     Returns
     -------
@@ -121,8 +126,7 @@ def identify(paths, models=("beam", "bristle"), mapping=None, wheel_inertia=60.0
     options = dict(wheel_inertia=wheel_inertia, viscous_friction=viscous_friction,
                    wheel_radius=wheel_radius, time_constant=time_constant, min_slip=min_slip,
                    bin_width=bin_width, max_slip=max_slip)
-    records = [observe(read_record(p, mapping, wheel_radius=wheel_radius), **options)
-               for p in paths]
+    records = [_observe_checked(p, mapping, options, force) for p in paths]
     order = np.argsort([r.initial_speed for r in records], kind="stable")
     records = [records[i] for i in order]
     labels = _labels(records)
@@ -136,6 +140,21 @@ def identify(paths, models=("beam", "bristle"), mapping=None, wheel_inertia=60.0
                 "observer_discretisation": "linear between samples (observer_run_linear)",
                 "slip_and_speed": "lag-matched through the observer low-pass"}
     return Identification(records, labels, curves, fits, deps, settings)
+
+
+def _observe_checked(path, mapping, options, force):
+    """Read and observe one record, with the plausibility checks (refused unless ``force``)."""
+    record = read_record(path, mapping, wheel_radius=options["wheel_radius"])
+    problems = check_record(record, options["wheel_radius"])
+    if problems and not force:
+        raise RecordError(f"{record.path}: {problems[0]} (--force fits it anyway)")
+    observed = observe(record, **options)
+    later = check_observed(observed, options["bin_width"], options["max_slip"])
+    if later and not force:
+        raise RecordError(f"{record.path}: {later[0]} (--force fits it anyway)")
+    observed.settings["notes"] += [f"implausible, fitted with --force: {p}"
+                                   for p in problems + later]
+    return observed
 
 
 def _toml_value(v):
