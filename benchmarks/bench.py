@@ -101,6 +101,19 @@ def compile_times():
     return out
 
 
+def threading_layer():
+    """Name of the numba threading layer the parallel kernels use (omp, tbb, workqueue).
+
+    Numba chooses it at the first parallel call, so one tiny batch runs first.
+    """
+    import numba
+
+    from railslip.batch import run_packed
+
+    run_packed(pack([get_scenario("paper-section7").replace(max_time=0.01)]))
+    return numba.threading_layer()
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats, 200 batch runs")
@@ -111,7 +124,8 @@ def main(argv=None):
     print(f"machine: {machine()}")
     import numba
 
-    print(f"numba {numba.__version__}, threading layer threads: {numba.get_num_threads()}")
+    print(f"numba {numba.__version__}, threads: {numba.get_num_threads()}, threading layer: "
+          f"{threading_layer()}")
 
     # ---------------------------------------------------------------- (a)
     ct = compile_times()
