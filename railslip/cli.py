@@ -66,7 +66,7 @@ def main():
 @click.option("--out", "out_dir", default="results", show_default=True,
               type=click.Path(file_okay=False), help="folder for tables, time series and figures")
 @click.option("--dt", default=1e-3, show_default=True, type=float, help=DT_HELP)
-@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0, max=2 ** 64 - 1),
               help="seed of the random adhesion force")
 @click.option("--no-plots", is_flag=True, help="skip the PNG figures")
 def reproduce(out_dir, dt, seed, no_plots):
@@ -124,7 +124,8 @@ def _print_table5(con, rows, reldiff):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="folder for the metrics, time series and figure")
 @click.option("--dt", default=None, type=float, help=DT_HELP + " (overrides the file)")
-@click.option("--seed", default=None, type=click.IntRange(min=0), help="overrides run.seed")
+@click.option("--seed", default=None, type=click.IntRange(min=0, max=2 ** 64 - 1),
+              help="overrides run.seed (0 to 2^64 - 1)")
 @click.option("--no-plots", is_flag=True, help="skip the PNG figure")
 def simulate(config, out_dir, dt, seed, no_plots):
     """Run one case defined in a TOML file (see docs/configuration.md, examples/).
@@ -208,7 +209,7 @@ def simulate(config, out_dir, dt, seed, no_plots):
                    "after the ramp starts, as in Fig. 12)")
 @click.option("--brake-start", default=None, type=float,
               help="time the brake ramp starts [s] (default 4.5, Fig. 12)")
-@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0, max=2 ** 64 - 1),
               help="seed of the measurement noise")
 def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_noise,
         load_noise, sample_rate, ramp_rate, brake_start, seed):

@@ -20,7 +20,7 @@ from .measurement import Sensors
 from .observer import AdhesionObserver
 from .plant import CaliperDisturbance, Vehicle
 from .scenario import SCENARIOS, Event, Scenario, get_scenario
-from .rules import check_time_step
+from .rules import check_run_size, check_time_step
 from .units import kmh_to_ms
 
 
@@ -301,11 +301,15 @@ def scenario_from_config(cfg: Config) -> Scenario:
     if cfg.name is not None:
         changes["name"] = cfg.name
     try:
-        if base is None:
-            return Scenario(**changes)
-        return replace(base, **changes)
+        sc = Scenario(**changes) if base is None else replace(base, **changes)
     except (ValueError, TypeError) as exc:
         raise ConfigError(_user_terms(str(exc))) from None
+    try:  # the run's arrays must fit: refused here, before anything runs
+        check_run_size(sc.max_time, sc.dt, sc.random_force_std, sc.random_force_interval,
+                       sc.actuator.dead_time)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    return sc
 
 
 # Scenario fields as a configuration file names them (messages speak the user's keys)
