@@ -228,8 +228,7 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
 
     try:
         base = RigNoise()
-        if not (noise_scale >= 0):
-            raise ValueError(f"--noise must be >= 0, got {noise_scale}")
+        check_number("--noise", noise_scale, low=0)
         noise = base.scaled(noise_scale)
         noise = RigNoise(speed=noise.speed if speed_noise is None else speed_noise,
                          wheel_speed=noise.wheel_speed if wheel_speed_noise is None
@@ -245,7 +244,7 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
             options["brake_start"] = brake_start
         setup = RigSetup(**options)
     except (ValueError, TypeError) as exc:
-        raise UserError(str(exc)) from None
+        raise UserError(_rig_option_names(str(exc))) from None
     _check_out(out_csv, folder=False)
     _check_out(os.path.splitext(out_csv)[0] + ".json", "--out (its .json sidecar)", folder=False)
     record = run_rig(setup)
@@ -262,6 +261,23 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
     con.print(f"rig v0 = {v0:g} km/h, truth {truth}: released at "
               f"{record.release_time:.3f} s, {record.measured['time_s'].size} samples")
     con.print(f"wrote {csv_path} and {json_path}")
+
+
+_RIG_OPTIONS = {"noise.speed": "--speed-noise", "noise.wheel_speed": "--wheel-speed-noise",
+                "noise.brake_torque": "--torque-noise", "noise.normal_force": "--load-noise",
+                "brake_start and ramp_rate": "--brake-start and --ramp-rate",
+                "ramp_rate": "--ramp-rate", "brake_start": "--brake-start",
+                "sample_rate": "--sample-rate", "initial_speed_kmh": "--v0", "truth": "--truth"}
+
+
+def _rig_option_names(msg):
+    """A RigSetup message in the rig command's option names."""
+    for field, option in _RIG_OPTIONS.items():
+        if msg.startswith(field) and msg[len(field):len(field) + 1] in (":", " "):
+            return option + msg[len(field):]
+    if msg.startswith("the built-in rig truth"):
+        return "--v0: " + msg
+    return msg
 
 
 @main.command()

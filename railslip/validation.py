@@ -1,7 +1,8 @@
 """One place for checking user-supplied numbers, so every message reads alike.
 
 ``check_number("vehicle.mass", value, low=0, low_open=True)`` returns the value
-as a float or raises ``ValueError("vehicle.mass must be a finite number > 0, got -1")``.
+as a float or raises ``ValueError("vehicle.mass: must be a finite number > 0, got -1")``
+(the ``<field>: <what is allowed>, got <what was given>`` of every error line).
 Booleans and strings are refused (TOML's ``true`` is not a mass).
 """
 import math
@@ -38,5 +39,7 @@ def check_number(name, value, low=None, high=None, low_open=False, high_open=Fal
     if ok and high is not None:
         ok = value < high if high_open else value <= high
     if not ok:
-        raise ValueError(f"{name} must be a finite number{text}, got {value!r}")
+        if isinstance(value, float) and math.isnan(value):
+            raise ValueError(f"{name}: not a number (NaN); must be a finite number{text}")
+        raise ValueError(f"{name}: must be a finite number{text}, got {value!r}")
     return float(value)

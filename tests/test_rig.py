@@ -130,9 +130,9 @@ def test_cli_rig_writes_measured_signals_and_truth(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--v0", "80"], "built-in rig truth"),
-    (["--v0", "100", "--sample-rate", "300"], "sample_rate"),
+    (["--v0", "100", "--sample-rate", "300"], "--sample-rate"),
     (["--v0", "100", "--noise", "-1"], "--noise"),
-    (["--v0", "100", "--ramp-rate", "0"], "ramp_rate"),
+    (["--v0", "100", "--ramp-rate", "0"], "--ramp-rate"),
 ])
 def test_cli_rig_bad_input(tmp_path, args, message):
     res = CliRunner().invoke(main, ["rig", *args, "--out", str(tmp_path / "x.csv")])

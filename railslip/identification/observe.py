@@ -227,7 +227,10 @@ def observe(record, wheel_inertia=60.0, viscous_friction=0.25, wheel_radius=0.43
         raise RecordError(f"{name}: record too short to fit: the braking phase (rows "
                           f"{start + 1}-{stop}) has {n} samples in {bins} slip bins of "
                           f"{bin_width:g}; need at least {MIN_BRAKING_SAMPLES} samples and "
-                          f"{MIN_BINS} bins")
+                          f"{MIN_BINS} bins"
+                          + ("" if bins else f" (no slip ratio while braking lies in 0 to "
+                             f"{max_slip:g}: check the units of speed and wheel_speed, "
+                             f"e.g. --unit speed=km/h, and --wheel-radius)"))
     return out
 
 

@@ -56,10 +56,8 @@ class SpecError(ValueError):
 
 _PATH = re.compile(r"^[A-Za-z_]\w*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*$")
 
-MAX_STEPS = 10 ** 8
-"""Most steps of one run (``run.max_time / run.dt``, and random-force samples)."""
-MAX_DELAY_STEPS = 10 ** 7
-"""Most steps of actuator dead time (``actuator.dead_time / run.dt``)."""
+# Most steps of one run and of dead time: one bound with `railslip simulate` (rules.py)
+from ..rules import MAX_DELAY_STEPS, MAX_STEPS  # noqa: E402
 MAX_SEED = 2 ** 64 - 1
 """Largest noise seed a sweep stores (``run.seed`` is a uint64 column)."""
 RESERVED = frozenset({"run", "group", "sample", "status", "error", "label", "metric",
