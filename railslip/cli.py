@@ -10,19 +10,13 @@ import time
 
 import click
 
+from .cli_errors import OneLineGroup, UserError
+from .outputs import OutputError, check_out_dir, check_out_file, make_out_dir
 from .validation import check_number
 import numpy as np
 
-DT_HELP = "control sample and integration step [s]; the actuator dead time (0.15 s) must be a whole number of steps"
-
-
-class UserError(click.ClickException):
-    """A bad input: printed as 'error: ...' with exit code 2, no traceback."""
-
-    exit_code = 2
-
-    def show(self, file=None):
-        click.echo(f"error: {self.format_message()}", err=True)
+DT_HELP = ("control sample and integration step [s], at most 0.01; the actuator dead time "
+           "must be a whole number of steps")
 
 
 def _console():
@@ -31,23 +25,20 @@ def _console():
     return Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 
 
-def _make_out_dir(out_dir):
-    """Create the output folder once the inputs are known good; refuse an unusable one."""
+def _make_out_dir(out_dir, option="--out"):
+    """Create the output folder once there is something to write."""
     try:
-        os.makedirs(out_dir, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"--out: cannot create folder {out_dir}: {exc.strerror}") from None
-    if not os.access(out_dir, os.W_OK):
-        raise UserError(f"--out: folder {out_dir} is not writable")
+        return make_out_dir(out_dir, option)
+    except OutputError as exc:
+        raise UserError(str(exc)) from None
 
 
-def _check_dt(dt):
-    if not (0 < dt <= 0.01):
-        raise UserError(f"--dt: must be in (0, 0.01] s, got {dt}")
-    n = 0.15 / dt
-    if abs(n - round(n)) > 1e-6:
-        raise UserError(f"--dt: the actuator dead time 0.15 s must be a whole number of steps "
-                        f"(e.g. 0.001, 0.0005, 0.00025), got {dt}")
+def _check_out(path, option="--out", folder=True):
+    """Refuse an unusable output before any work (one helper for every command)."""
+    try:
+        return check_out_dir(path, option) if folder else check_out_file(path, option)
+    except OutputError as exc:
+        raise UserError(str(exc)) from None
 
 
 def _load_plugins(ctx, param, value):
@@ -60,7 +51,17 @@ def _load_plugins(ctx, param, value):
     return value
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def _check_dt(dt, dead_time):
+    """``--dt`` against the dead time of the case being run (the one rule of rules.py)."""
+    from .rules import check_time_step
+
+    try:
+        return check_time_step(dt, dead_time, "--dt")
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
+@click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="railslip")
 @click.option("--plugin", "plugins", multiple=True, metavar="FILE", expose_value=False,
               callback=_load_plugins, is_eager=True,
@@ -79,7 +80,7 @@ def main():
 @click.option("--out", "out_dir", default="results", show_default=True,
               type=click.Path(file_okay=False), help="folder for tables, time series and figures")
 @click.option("--dt", default=1e-3, show_default=True, type=float, help=DT_HELP)
-@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0, max=2 ** 64 - 1),
               help="seed of the random adhesion force")
 @click.option("--no-plots", is_flag=True, help="skip the PNG figures")
 def reproduce(out_dir, dt, seed, no_plots):
@@ -91,10 +92,13 @@ def reproduce(out_dir, dt, seed, no_plots):
     table5.csv, timeseries_<controller>_<design>.csv (every 10 ms) and
     fig17..fig22 PNG figures.
     """
-    _check_dt(dt)
+    from . import presets  # noqa: F401  (registers the presets)
+    from .scenario import get_scenario
+
+    _check_dt(dt, get_scenario("paper-section7").actuator.dead_time)
     from .reproduce import findings, relative_difference, run_cases, table5_rows, write_outputs
 
-    _make_out_dir(out_dir)
+    _check_out(out_dir)
     con = _console()
     t0 = time.perf_counter()
     results = run_cases(dt=dt, seed=seed, record_interval=0.01,
@@ -103,6 +107,7 @@ def reproduce(out_dir, dt, seed, no_plots):
     _print_table5(con, rows, relative_difference)
     for name, ok in findings(rows).items():
         con.print(f"  [{'green' if ok else 'red'}]{'yes' if ok else 'NO '}[/] {name}")
+    _make_out_dir(out_dir)
     written = write_outputs(results, out_dir, plots=not no_plots)
     con.print(f"wrote {len(written)} files to {out_dir}/ in {time.perf_counter() - t0:.1f} s")
     if not all(r["success"] for r in rows):
@@ -133,7 +138,8 @@ def _print_table5(con, rows, reldiff):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="folder for the metrics, time series and figure")
 @click.option("--dt", default=None, type=float, help=DT_HELP + " (overrides the file)")
-@click.option("--seed", default=None, type=click.IntRange(min=0), help="overrides run.seed")
+@click.option("--seed", default=None, type=click.IntRange(min=0, max=2 ** 64 - 1),
+              help="overrides run.seed (0 to 2^64 - 1)")
 @click.option("--no-plots", is_flag=True, help="skip the PNG figure")
 def simulate(config, out_dir, dt, seed, no_plots):
     """Run one case defined in a TOML file (see docs/configuration.md, examples/).
@@ -156,7 +162,7 @@ def simulate(config, out_dir, dt, seed, no_plots):
             return _simulate_vehicle(config, out_dir, dt, seed, no_plots)
         scenario = load_config(config, record_interval_default=0.01)
         if dt is not None:
-            _check_dt(dt)
+            _check_dt(dt, scenario.actuator.dead_time)
             scenario = scenario.replace(dt=dt)
         if seed is not None:
             scenario = scenario.replace(seed=seed)
@@ -166,10 +172,14 @@ def simulate(config, out_dir, dt, seed, no_plots):
         raise UserError(str(exc)) from None
     from .simulation import simulate as run
 
-    _make_out_dir(out_dir)
+    _check_out(out_dir)
     con = _console()
     con.print(f"simulating {scenario.name} ...")
-    result = run(scenario)
+    try:
+        result = run(scenario)
+    except ValueError as exc:  # the record would not fit (rules.check_record_size)
+        raise UserError(str(exc)) from None
+    _make_out_dir(out_dir)
     result.save(out_dir, plots=not no_plots)
     con.print(result.summary())
     con.print(f"wrote results to {out_dir}/")
@@ -188,7 +198,7 @@ def _simulate_vehicle(config, out_dir, dt, seed, no_plots):
     try:
         vs = load_vehicle_config(config, record_interval_default=0.01)
         if dt is not None:
-            _check_dt(dt)
+            _check_dt(dt, vs.base.actuator.dead_time)  # axles' own actuators: checked below
             vs = vs.replace(dt=dt)
         if seed is not None:
             vs = vs.replace(seed=seed)
@@ -261,7 +271,7 @@ def vehicle_grid_cmd(spec, out_csv):
                    "after the ramp starts, as in Fig. 12)")
 @click.option("--brake-start", default=None, type=float,
               help="time the brake ramp starts [s] (default 4.5, Fig. 12)")
-@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0, max=2 ** 64 - 1),
               help="seed of the measurement noise")
 def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_noise,
         load_noise, sample_rate, ramp_rate, brake_start, seed):
@@ -280,8 +290,7 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
 
     try:
         base = RigNoise()
-        if not (noise_scale >= 0):
-            raise ValueError(f"--noise must be >= 0, got {noise_scale}")
+        check_number("--noise", noise_scale, low=0)
         noise = base.scaled(noise_scale)
         noise = RigNoise(speed=noise.speed if speed_noise is None else speed_noise,
                          wheel_speed=noise.wheel_speed if wheel_speed_noise is None
@@ -297,19 +306,40 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
             options["brake_start"] = brake_start
         setup = RigSetup(**options)
     except (ValueError, TypeError) as exc:
-        raise UserError(str(exc)) from None
-    folder = os.path.dirname(os.path.abspath(out_csv))
-    if not os.path.isdir(folder):
-        raise UserError(f"--out: folder {folder} does not exist")
+        raise UserError(_rig_option_names(str(exc))) from None
+    _check_out(out_csv, folder=False)
+    _check_out(os.path.splitext(out_csv)[0] + ".json", "--out (its .json sidecar)", folder=False)
     record = run_rig(setup)
     csv_path, json_path = record.write(out_csv)
     con = _console()
+    v_brake = record.braking_speed_kmh
+    if abs(v_brake - v0) > 0.01 * v0:
+        con.print(f"warning: the wheel coasted from {v0:g} to {v_brake:.1f} km/h before the "
+                  f"brake started at {record.setup.brake_start:g} s; the record (and its "
+                  f"sidecar) is a {v_brake:.1f} km/h test on the {v0:g} km/h rail")
     if not np.isfinite(record.release_time):
         con.print("warning: the slip never reached the release threshold before the run ended "
                   "(the rig slowed down or the torque limit was reached first)")
     con.print(f"rig v0 = {v0:g} km/h, truth {truth}: released at "
               f"{record.release_time:.3f} s, {record.measured['time_s'].size} samples")
     con.print(f"wrote {csv_path} and {json_path}")
+
+
+_RIG_OPTIONS = {"noise.speed": "--speed-noise", "noise.wheel_speed": "--wheel-speed-noise",
+                "noise.brake_torque": "--torque-noise", "noise.normal_force": "--load-noise",
+                "brake_start and ramp_rate": "--brake-start and --ramp-rate",
+                "ramp_rate": "--ramp-rate", "brake_start": "--brake-start",
+                "sample_rate": "--sample-rate", "initial_speed_kmh": "--v0", "truth": "--truth"}
+
+
+def _rig_option_names(msg):
+    """A RigSetup message in the rig command's option names."""
+    for field, option in _RIG_OPTIONS.items():
+        if msg.startswith(field) and msg[len(field):len(field) + 1] in (":", " "):
+            return option + msg[len(field):]
+    if msg.startswith("the built-in rig truth"):
+        return "--v0: " + msg
+    return msg
 
 
 @main.command()
@@ -338,16 +368,21 @@ def rig(v0, out_csv, truth, noise_scale, speed_noise, wheel_speed_noise, torque_
 @click.option("--tau", default=0.05, show_default=True, type=float,
               help="time constant of the adhesion-torque observer's low-pass, eq. (27) [s]")
 @click.option("--bin-width", default=0.01, show_default=True, type=float,
-              help="slip-bin width of the experimental mean curve")
+              help="slip-bin width of the experimental mean curve, from 0.001 to max-slip / 8")
 @click.option("--max-slip", default=0.5, show_default=True, type=float,
               help="top of the fitted slip range")
 @click.option("--min-slip", default=0.1, show_default=True, type=float,
               help="a record whose slip never reaches this is refused (the wheel never slips)")
-@click.option("--max-evaluations", default=2000, show_default=True, type=click.IntRange(min=1),
+@click.option("--max-evaluations", default=2000, show_default=True,
+              type=click.IntRange(min=1, max=1_000_000),
               help="function evaluations allowed per least-squares start")
 @click.option("--no-plots", is_flag=True, help="skip the PNG figures")
+@click.option("--force", is_flag=True,
+              help="fit records that fail a plausibility check (wheel load 1-500 kN, sample "
+                   "interval 1e-5 to 1 s, rolling speeds that agree, a speed that falls, "
+                   "mu in [0, 1]); they are refused by default, naming the likely unit mistake")
 def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia, wheel_radius,
-             viscous, tau, bin_width, max_slip, min_slip, max_evaluations, no_plots):
+             viscous, tau, bin_width, max_slip, min_slip, max_evaluations, no_plots, force):
     """Identify adhesion models from brake-test records (Secs. 4-5, Figs. 13-15, Table 3).
 
     Each FILE is one braking test at one initial braking velocity v0 (read from the
@@ -377,17 +412,16 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
     chosen = list(allowed) if "all" in models else list(dict.fromkeys(models))
     try:
         for name, value in (("--wheel-inertia", wheel_inertia), ("--wheel-radius", wheel_radius),
-                            ("--tau", tau), ("--bin-width", bin_width),
-                            ("--min-slip", min_slip)):
+                            ("--tau", tau), ("--min-slip", min_slip)):
             check_number(name, value, low=0, low_open=True)
+        check_number("--bin-width", bin_width, low=MIN_BIN_WIDTH)
         check_number("--max-slip", max_slip, 0.0, 1.0, True, True)
         check_number("--viscous", viscous, low=0)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     if bin_width * 8 > max_slip:
         raise UserError(f"--bin-width: at most max-slip / 8 = {max_slip / 8:g}, got {bin_width}")
-    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
-        raise UserError(f"--out: {out_dir} exists and is not a folder")
+    _check_out(out_dir)
     seen = {}
     for f in files:
         key = os.path.realpath(f)
@@ -402,7 +436,8 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
         result = run_identify(files, chosen, mapping, wheel_inertia=wheel_inertia,
                               viscous_friction=viscous, wheel_radius=wheel_radius,
                               time_constant=tau, bin_width=bin_width, max_slip=max_slip,
-                              min_slip=min_slip, max_evaluations=max_evaluations)
+                              min_slip=min_slip, max_evaluations=max_evaluations,
+                              force=force)
     except RecordError as exc:
         raise UserError(str(exc)) from None
     write_outputs(result, out_dir, plots=not no_plots)
@@ -442,6 +477,9 @@ def identify(files, models, out_dir, columns, units, mapping_file, wheel_inertia
     if failed:
         sys.exit(1)
 
+MIN_BIN_WIDTH = 1e-3
+"""Narrowest slip bin of ``identify`` (500 bins over slip 0-0.5; narrower ones hold noise)."""
+
 SWEEP_EPILOG = """\b
 Examples:
   railslip sweep examples/sweep-mc.toml --out results/mc.parquet
@@ -468,7 +506,13 @@ Examples:
 @click.option("--overwrite", is_flag=True,
               help="discard results of a different sweep found at OUT")
 @click.option("--quiet", is_flag=True, help="no progress bar and no summary tables")
-def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrite, quiet):
+@click.option("--yes", is_flag=True,
+              help="run a sweep of more than 1,000,000 runs (refused without it)")
+@click.option("--progress-interval", default=10.0, show_default=True,
+              type=click.FloatRange(min=0.1, max=86400),
+              help="seconds between progress lines when stdout is not a terminal [s]")
+def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrite, quiet, yes,
+          progress_interval):
     """Run a grid and/or Monte-Carlo sweep defined in SPEC (TOML; docs/sweeps.md).
 
     SPEC holds a base configuration (a [base] table, exactly what a 'railslip
@@ -489,9 +533,12 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
 
     if not str(out).endswith(".parquet"):
         raise UserError(f"--out: must be a .parquet file, got {out!r}")
+    from .sweep.budget import check_cap, estimate
+
     try:
         plan = load_spec(spec)
-    except SpecError as exc:
+        check_cap(estimate(plan, 1), yes)
+    except (SpecError, ValueError) as exc:
         raise UserError(str(exc)) from None
     client = None
     if scheduler:
@@ -501,7 +548,7 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
             raise UserError(str(exc)) from None
     try:
         _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
-               quiet)
+               quiet, progress_interval)
     finally:
         if client is not None:
             client.close()
@@ -510,14 +557,7 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
 def _check_sweep_out(out, fig_dir, plots):
     """Refuse an unusable --out (and --figures) before a sweep computes anything."""
     folder = os.path.dirname(os.path.abspath(out))
-    _make_out_dir(folder)
-    probe = os.path.join(folder, f".railslip-write-test-{os.getpid()}")
-    try:
-        with open(probe, "w"):
-            pass
-        os.remove(probe)
-    except OSError as exc:
-        raise UserError(f"--out: folder {folder} is not writable: {exc.strerror}") from None
+    _check_out(out, folder=False) if os.path.isdir(folder) else _check_out(folder)
     stem = os.path.splitext(out)[0]
     parts = out + ".parts"
     if os.path.exists(parts) and not os.path.isdir(parts):
@@ -535,15 +575,18 @@ def _check_sweep_out(out, fig_dir, plots):
 
 
 def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
-           quiet):
+           quiet, progress_interval=10.0):
     from .sweep import StoreError, print_summary, run_sweep, summarize, write_figures
     from .sweep import write_provenance
     from .sweep.runner import default_workers, effective_workers
 
     _check_sweep_out(out, fig_dir, not no_plots)
     con = _console()
+    from .sweep.budget import estimate
+
     if scheduler:
         where = scheduler
+        n = max(1, sum(client.nthreads().values())) if client is not None else 1
     else:
         n = effective_workers(workers)
         where = f"{n} local thread(s)"
@@ -552,8 +595,15 @@ def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots,
     if not quiet:
         con.print(f"sweep {plan.name!r}: {plan.total} runs ({plan.n_groups} group(s) x "
                   f"{plan.runs_per_group}) on {where}")
+        con.print(f"estimate: {estimate(plan, n).text(n)}")
     progress_cb, progress = None, None
-    if not quiet:
+    if not quiet and not con.is_terminal:  # a log: plain lines at a steady interval
+        from .sweep.progress import LineProgress
+
+        progress = LineProgress(lambda line: click.echo(line), progress_interval)
+        progress_cb = progress
+        progress.start()
+    elif not quiet:
         from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
                                    TextColumn, TimeElapsedColumn, TimeRemainingColumn)
         from rich.text import Text
@@ -689,8 +739,11 @@ def export_fmu(config, out_dir, part, dt):
     """
     from .fmi import export_command
 
-    if dt is not None:
-        _check_dt(dt)
+    if dt is not None:  # the communication step; export_command checks it against run.dt
+        try:
+            check_number("--dt", dt, 0.0, 1.0, low_open=True)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
     export_command(config, out_dir, part, dt, error=UserError)
 
 

@@ -4,6 +4,7 @@ import numpy as np
 from .components import ADHESION_MODELS, CONTROLLERS, ComponentError
 from .layouts import ACTUATOR, CHANNELS, METRICS, PLANT, RECORD_WIDTH, RUN, STATUS_NONFINITE, \
     STATUS_TIMEOUT
+from .rules import check_record_size, check_run_size
 from .result import SimulationResult
 
 
@@ -86,11 +87,27 @@ def simulate(scenario, record=True):
     """
     from .dispatch import compiled
 
+    sc = scenario
+    check_run_size(sc.max_time, sc.dt, sc.random_force_std, sc.random_force_interval,
+                   sc.actuator.dead_time)
     inputs, rows = kernel_inputs(scenario, record)
-    data = np.zeros((rows, RECORD_WIDTH))
     metrics = np.zeros(METRICS.size)
-    n = compiled().run_kernel(*inputs, data, metrics)
+    run_kernel = compiled().run_kernel
+    if rows > EXACT_RECORD_ROWS:
+        # The worst case (max_time) can be far longer than the run: a metrics-only pass
+        # (constant memory, same result) gives the run's length, then the record is
+        # allocated exactly. The kernel is deterministic, so both passes agree.
+        run_kernel(*inputs, np.zeros((0, RECORD_WIDTH)), metrics)
+        rec_every = int(inputs[0][RUN.index("record_every")])
+        rows = (int(metrics[METRICS.index("steps")]) - 1) // rec_every + 1
+    check_record_size(rows, RECORD_WIDTH)
+    data = np.zeros((rows, RECORD_WIDTH))
+    n = run_kernel(*inputs, data, metrics)
     return SimulationResult.from_kernel(scenario, data[:n], metrics)
+
+
+EXACT_RECORD_ROWS = 200_000
+"""Above this many worst-case rows, :func:`simulate` sizes the record from a first pass."""
 
 
 __all__ = ["CHANNELS", "METRICS", "STATUS_NONFINITE", "STATUS_TIMEOUT", "kernel_inputs",

@@ -88,7 +88,7 @@ def test_bad_inputs_exit_2_and_write_nothing(tmp_path):
     assert res.exit_code == 2
     assert res.output.strip() == f"error: {bad}: vehicle.mass: Input should be greater than 0 (got -1.0)"
     assert not out.exists()
-    res = CliRunner().invoke(main, ["export-fmu", str(bad), "--out", str(out), "--dt", "0.0007"])
+    res = CliRunner().invoke(main, ["export-fmu", str(bad), "--out", str(out), "--dt", "-1"])
     assert res.exit_code == 2 and res.output.startswith("error: --dt:")
     res = CliRunner().invoke(main, ["export-fmu", str(tmp_path / "missing.toml"), "--out",
                                     str(out)])

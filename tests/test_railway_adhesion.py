@@ -105,9 +105,9 @@ def test_polach_from_toml_preset_and_bad_values():
     base = 'preset = "paper-section7"\n[adhesion]\nmodel = "polach"\n'
     sc = parse_config(base + 'preset = "wet"\nk_s = 0.12\n')
     assert (sc.adhesion.mu_0, sc.adhesion.k_s) == (0.30, 0.12)
-    with pytest.raises(ConfigError, match=r"adhesion.preset must be one of"):
+    with pytest.raises(ConfigError, match=r"adhesion.preset: must be one of"):
         parse_config(base + 'preset = "icy"\n')
-    with pytest.raises(ConfigError, match=r"adhesion.share must be a finite number in \[0, 1\]"):
+    with pytest.raises(ConfigError, match=r"adhesion.share: must be a finite number in \[0, 1\]"):
         parse_config(base + 'share = 1.5\n')
 
 

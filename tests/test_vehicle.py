@@ -221,7 +221,7 @@ def test_bad_vehicle_inputs_are_refused():
         RailVehicle(axles=(Axle(offset=2.0),))
     with pytest.raises(ValueError, match="estimator.kind: must be one of"):
         Estimator("gps")
-    with pytest.raises(ValueError, match=r"vehicle.mass must be a finite number in \(0, 1e\+07\]"):
+    with pytest.raises(ValueError, match=r"vehicle.mass: must be a finite number in \(0, 1e\+07\]"):
         RailVehicle(mass=-1.0)
     assert RailVehicle().axles[3].offset == 21.5
     assert sum(VehicleScenario(base=get_scenario("paper-section7")).axle_values(i)[

@@ -243,7 +243,7 @@ class PolachModel(AdhesionModel):
         try:
             values = POLACH_PRESETS[name]
         except KeyError:
-            raise ValueError(f"preset must be one of {sorted(POLACH_PRESETS)}, got "
+            raise ValueError(f"preset: must be one of {sorted(POLACH_PRESETS)}, got "
                              f"{name!r}") from None
         return cls(**{**values, **overrides})
 
