@@ -284,11 +284,11 @@ def test_plugin_model_is_identified_by_the_cli(tmp_path):
                cwd=tmp_path)
     assert rig.returncode == 0, rig.stderr
     res = _cli("--plugin", PLUGIN, "identify", str(tmp_path / "r100.csv"), "--model",
-               "burckhardt", "--model", "beam", "--out", str(tmp_path / "fit"), "--no-plots",
-               cwd=tmp_path)
+               "burckhardt", "--model", "beam", "--out", str(tmp_path / "fit"), cwd=tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     errors = pd.read_csv(tmp_path / "fit" / "fit_errors.csv")
     assert set(errors["model"]) == {"burckhardt", "beam"}
+    assert (tmp_path / "fit" / "fig13_fits.png").stat().st_size > 0  # a plugin model plots
     snippet = (tmp_path / "fit" / "adhesion_burckhardt_100.toml").read_text()
     assert 'model = "burckhardt"' in snippet
     bad = _cli("--plugin", str(tmp_path / "missing.py"), "identify", str(tmp_path / "r100.csv"),

@@ -262,7 +262,8 @@ def plot_outputs(result, out_dir):
             if f.converged:
                 grid = np.linspace(0.0, curve["slip_ratio"].max(), 200)
                 speed = np.interp(grid, curve["slip_ratio"], curve["speed"])
-                ax.plot(grid, f.adhesion_model().steady_state(grid, speed), color=colors[model],
+                color = colors.get(model, f"C{list(result.fits).index(model) % 10}")
+                ax.plot(grid, f.adhesion_model().steady_state(grid, speed), color=color,
                         label=f"{model} (MAE {f.mean_absolute_error:.4f})")
         ax.set_title(f"v0 = {lab} km/h")
         ax.set_xlabel("slip ratio")

@@ -35,242 +35,23 @@ import functools
 import hashlib
 import itertools
 import json
-import math
 import re
 from dataclasses import dataclass
-from typing import Any, List, Literal, Optional, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import ValidationError
 
 from .. import __version__, presets  # noqa: F401  (registers the presets)
 from .._numba import source_digest
 from ..components import registry_digest
-from ..config import ConfigError, config_from_dict, read_toml
-from ..layouts import METRICS
-from ..serialize import scenario_to_config
+from ..config import ConfigError, read_toml
+from ..rules import MAX_DELAY_STEPS, MAX_STEPS
 from ..validation import check_number
-
-
-class SpecError(ValueError):
-    """A sweep spec that cannot run; the message names the field."""
-
-
-_PATH = re.compile(r"^[A-Za-z_]\w*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*$")
-
-# Most steps of one run and of dead time: one bound with `railslip simulate` (rules.py)
-from ..rules import MAX_DELAY_STEPS, MAX_STEPS  # noqa: E402
-MAX_SEED = 2 ** 64 - 1
-"""Largest noise seed a sweep stores (``run.seed`` is a uint64 column)."""
-RESERVED = frozenset({"run", "group", "sample", "status", "error", "label", "metric",
-                      "runs", "failed", "mean", "p5", "p50", "p95", *METRICS})
-"""Column names of the results and of the summary that an axis may not take."""
-
-
-class _Strict(BaseModel):
-    # strict, as the configuration sections: "10" and true are not numbers, 10.0 is
-    # not a count; NaN and infinities are refused
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
-
-
-def _kind(value):
-    """Type of a TOML value as the spec's messages name it."""
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, (int, float)):
-        return "number"
-    if isinstance(value, str):
-        return "string"
-    if isinstance(value, dict):
-        return "table"
-    if isinstance(value, list):
-        return "array"
-    return type(value).__name__
-
-
-def _one_kind(values):
-    kinds = sorted({_kind(v) for v in values}, key=[_kind(v) for v in values].index)
-    if len(kinds) > 1:
-        raise ValueError(f"values: all values of an axis must have one type (a results "
-                         f"column holds them), got {' and '.join(kinds)}")
-    return kinds[0]
-
-
-class GridAxis(_Strict):
-    parameter: str
-    values: List[Any] = Field(min_length=1)
-
-    @model_validator(mode="after")
-    def _check(self):
-        _one_kind(self.values)
-        return self
-
-
-Number = Union[int, float]
-
-
-class MonteCarloAxis(_Strict):
-    parameter: str
-    distribution: Literal["uniform", "normal", "lognormal", "choice", "integers"]
-    low: Optional[Number] = None
-    high: Optional[Number] = None
-    mean: Optional[float] = None
-    std: Optional[float] = Field(None, ge=0)
-    median: Optional[float] = Field(None, gt=0)
-    sigma: Optional[float] = Field(None, ge=0)
-    values: Optional[List[Any]] = Field(None, min_length=1)
-    weights: Optional[List[float]] = None
-
-    @model_validator(mode="after")
-    def _check(self):
-        need = {"uniform": ("low", "high"), "normal": ("mean", "std"),
-                "lognormal": ("median", "sigma"), "choice": ("values",),
-                "integers": ("low", "high")}[self.distribution]
-        allowed = set(need) | {"parameter", "distribution"}
-        if self.distribution in ("normal", "lognormal"):
-            allowed |= {"low", "high"}  # optional truncation (values are clipped)
-        if self.distribution == "choice":
-            allowed |= {"weights"}
-        for name in need:
-            if getattr(self, name) is None:
-                raise ValueError(f"{name}: required for distribution {self.distribution!r}")
-        for name in type(self).model_fields:
-            if name not in allowed and getattr(self, name) is not None:
-                raise ValueError(f"{name}: not used by distribution {self.distribution!r} "
-                                 f"(uses {', '.join(sorted(allowed - {'parameter', 'distribution'}))})")
-        if self.low is not None and self.high is not None and not self.low <= self.high:
-            raise ValueError(f"low: must be <= high (got {self.low} > {self.high})")
-        if self.distribution == "integers":
-            lo, hi = math.ceil(self.low), math.floor(self.high)
-            if lo > hi:
-                raise ValueError(f"low: no integer lies in [low, high] = [{self.low}, "
-                                 f"{self.high}]")
-            if lo < -2 ** 63 or hi > 2 ** 63 - 1:
-                raise ValueError("low: integers draws lie in [-2^63, 2^63 - 1]")
-        if self.distribution == "normal" and not math.isfinite(abs(self.mean)
-                                                               + 6 * self.std):
-            raise ValueError("std: too large: mean +- 6 std must be finite")
-        if self.distribution == "lognormal" and \
-                math.log(self.median) + 6 * self.sigma > math.log(np.finfo(float).max):
-            raise ValueError("sigma: too large: median * exp(6 sigma) overflows (need "
-                             f"ln(median) + 6 sigma <= {math.log(np.finfo(float).max):.1f})")
-        if self.values is not None:
-            _one_kind(self.values)
-        if self.weights is not None:
-            if len(self.weights) != len(self.values):
-                raise ValueError(f"weights: one weight per value ({len(self.values)}), got "
-                                 f"{len(self.weights)}")
-            if min(self.weights) < 0 or not 0 < math.fsum(self.weights) < math.inf:
-                raise ValueError("weights: finite numbers >= 0 with a positive, finite sum")
-        return self
-
-
-class SweepSection(_Strict):
-    name: Optional[str] = None
-    description: Optional[str] = None
-    seed: int = Field(0, ge=0, le=2**63 - 1)
-    runs: int = Field(1, ge=1, le=10_000_000, description="Monte-Carlo samples per grid point")
-    noise_seed: Optional[Literal["per-run", "base"]] = None
-    chunk_size: Optional[int] = Field(None, ge=1, le=100_000)
-    base: dict
-    grid: List[GridAxis] = []
-    monte_carlo: List[MonteCarloAxis] = []
-
-
-def _where(loc):
-    """``("monte_carlo", 0, "low")`` -> ``"monte_carlo[0].low"``."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif part not in ("int", "float"):  # members of a Union[int, float]
-            out += f".{part}" if out else str(part)
-    return out
-
-
-def _spec_message(err):
-    """One line of a pydantic error of the spec: ``<field>: <what is allowed>``."""
-    first = err.errors()[0]
-    loc = _where(first["loc"])
-    kind = first["type"]
-    if kind == "extra_forbidden":
-        return f"{loc}: unknown field"
-    if kind == "missing":
-        return f"{loc}: required"
-    if kind == "value_error":  # our validators: "<field>: <message>"
-        msg = str(first.get("ctx", {}).get("error", first["msg"]))
-        return f"{loc}.{msg}" if loc else msg
-    msg = first["msg"]
-    if any(p in ("int", "float") for p in first["loc"]):
-        msg = "Input should be a finite number"
-    got = first.get("input")
-    if isinstance(got, (dict, list)):
-        return f"{loc}: {msg}"
-    return f"{loc}: {msg} (got {got!r})"
-
-
-# --------------------------------------------------------------------- paths
-def parse_path(path):
-    """``"events[0].mass"`` -> ``["events", 0, "mass"]``."""
-    if not _PATH.match(path):
-        raise ValueError(f"not a parameter path like 'vehicle.mass' or 'events[0].time': "
-                         f"{path!r}")
-    out = []
-    for part in path.split("."):
-        m = re.match(r"^(\w+)(?:\[(\d+)\])?$", part)
-        out.append(m.group(1))
-        if m.group(2) is not None:
-            out.append(int(m.group(2)))
-    return out
-
-
-def _set(data, tokens, value, path):
-    node = data
-    for i, key in enumerate(tokens[:-1]):
-        nxt = tokens[i + 1]
-        if isinstance(key, int):
-            if not isinstance(node, list) or key >= len(node):
-                size = len(node) if isinstance(node, list) else 0
-                raise ValueError(f"{path}: index {key} out of range (the base has {size})")
-            node = node[key]
-            continue
-        if not isinstance(node, dict):
-            raise ValueError(f"{path}: {key!r} is not a table")
-        if key not in node or node[key] is None:
-            node[key] = [] if isinstance(nxt, int) else {}
-        elif isinstance(node[key], str) and not isinstance(nxt, int):
-            node[key] = {"model": node[key]}  # design_model = "beam" -> a table
-        node = node[key]
-    last = tokens[-1]
-    if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise ValueError(f"{path}: index {last} out of range")
-    elif not isinstance(node, dict):
-        raise ValueError(f"{path}: parent is not a table")
-    node[last] = value
-
-
-def _section_of(tokens):
-    """Section a preset fills that this path edits inside, or None."""
-    head = tokens[0]
-    if head in ("events", "controller", "adhesion"):
-        return head
-    if head == "rail" and len(tokens) > 1 and tokens[1] == "levels":
-        return "rail.levels"
-    return None
-
-
-def _section_from_scenario(section, sc):
-    """A preset's section as the configuration writes it (railslip.serialize)."""
-    config = scenario_to_config(sc)
-    if section == "rail.levels":
-        return config["rail"]["levels"]
-    return config[section]
-
-
-def config_to_scenario(data, source="base"):
-    """Build a Scenario from a configuration as a dict (raises :class:`ConfigError`)."""
-    return config_from_dict(data, source)
+from .distributions import _draw, _extremes
+from .paths import _present, _section_from_scenario, _section_of, _set, config_to_scenario, \
+    parse_path
+from .schema import MAX_SEED, RESERVED, GridAxis, MonteCarloAxis, SpecError, SweepSection, \
+    _kind, _spec_message
 
 
 # --------------------------------------------------------------------- the plan
@@ -516,57 +297,6 @@ def _strip(msg):
     return msg[len("run: "):] if msg.startswith("run: ") else msg
 
 
-def _present(data, section):
-    node = data
-    for key in section.split("."):
-        if not isinstance(node, dict) or node.get(key) is None:
-            return False
-        node = node[key]
-    return True
-
-
-def _draw(axis, rng):
-    d = axis.distribution
-    if d == "uniform":
-        return float(rng.uniform(axis.low, axis.high))
-    if d == "integers":
-        return int(rng.integers(math.ceil(axis.low), math.floor(axis.high), endpoint=True,
-                                dtype=np.int64))
-    if d == "choice":
-        p = None if axis.weights is None else np.asarray(axis.weights) / sum(axis.weights)
-        value = axis.values[int(rng.choice(len(axis.values), p=p))]
-        return value
-    if d == "normal":
-        x = float(rng.normal(axis.mean, axis.std))
-    else:
-        with np.errstate(over="ignore"):  # beyond 6 sigma; clipped to high if given
-            x = float(axis.median * np.exp(rng.normal(0.0, axis.sigma)))
-    if axis.low is not None:
-        x = max(x, float(axis.low))
-    if axis.high is not None:
-        x = min(x, float(axis.high))
-    return x
-
-
-def _extremes(axis):
-    d = axis.distribution
-    if d == "uniform":
-        return [("low", axis.low), ("high", axis.high)]
-    if d == "integers":
-        return [("low", math.ceil(axis.low)), ("high", math.floor(axis.high))]
-    if d == "choice":
-        return [(f"values[{k}]", v) for k, v in enumerate(axis.values)]
-    if d == "normal":
-        lo = axis.low if axis.low is not None else axis.mean - 6 * axis.std
-        hi = axis.high if axis.high is not None else axis.mean + 6 * axis.std
-        return [("mean", axis.mean), ("low" if axis.low is not None else "mean - 6 std", lo),
-                ("high" if axis.high is not None else "mean + 6 std", hi)]
-    lo = axis.low if axis.low is not None else axis.median * math.exp(-6 * axis.sigma)
-    hi = axis.high if axis.high is not None else axis.median * math.exp(6 * axis.sigma)
-    return [("median", axis.median), ("low" if axis.low is not None else "median e^-6sigma", lo),
-            ("high" if axis.high is not None else "median e^6sigma", hi)]
-
-
 def parse_spec(text, source="<spec>"):
     """Parse and validate a sweep spec from TOML text (raises :class:`SpecError`)."""
     return SweepPlan(read_toml(text, source, error=SpecError), source)
@@ -581,3 +311,8 @@ def load_spec(path):
 def plan_from_json(text, source="<spec>"):
     """A :class:`SweepPlan` from its raw spec as JSON (cached per process, for workers)."""
     return SweepPlan(json.loads(text), source)
+
+
+__all__ = ["GridAxis", "MAX_DELAY_STEPS", "MAX_SEED", "MAX_STEPS", "MonteCarloAxis", "RESERVED",
+           "Run", "SpecError", "SweepPlan", "SweepSection", "load_spec", "parse_path",
+           "parse_spec", "plan_from_json"]
