@@ -3,7 +3,6 @@
 Every command checks its inputs before it runs or writes anything; a bad input
 prints ``error: <field>: <what is allowed>`` and exits with code 2.
 """
-import json
 import os
 import sys
 import time
@@ -230,7 +229,7 @@ def vehicle_grid_cmd(spec, out_csv):
     before any runs; the runs share the compiled vehicle batch."""
     from . import presets  # noqa: F401
     from .config import ConfigError
-    from .vehicle.sweep import load_grid_spec, vehicle_grid
+    from .vehicle.sweep import load_grid_spec, vehicle_grid, write_grid
 
     folder = os.path.dirname(os.path.abspath(out_csv))
     if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
@@ -240,7 +239,7 @@ def vehicle_grid_cmd(spec, out_csv):
         df = vehicle_grid(base, axes)
     except (ConfigError, ValueError) as exc:
         raise UserError(str(exc)) from None
-    df.to_csv(out_csv, index=False, float_format="%.9g")
+    write_grid(df, out_csv)
     _console().print(f"{len(df)} vehicle runs; wrote {out_csv}")
 
 
@@ -576,8 +575,8 @@ def _check_sweep_out(out, fig_dir, plots):
 
 def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots, overwrite,
            quiet, progress_interval=10.0):
-    from .sweep import StoreError, print_summary, run_sweep, summarize, write_figures
-    from .sweep import write_provenance
+    from .sweep import StoreError, print_summary, run_sweep
+    from .sweep.summary import write_sweep_outputs
     from .sweep.runner import default_workers, effective_workers
 
     _check_sweep_out(out, fig_dir, not no_plots)
@@ -647,18 +646,13 @@ def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots,
     finally:
         if progress is not None:
             progress.stop()
-    stem = os.path.splitext(out)[0]
-    summary = summarize(plan, outcome.results)
-    summary.to_csv(stem + ".summary.csv", index=False, float_format="%.6g")
-    write_provenance(plan, out)
-    figures = []
-    if not no_plots:
-        figures = write_figures(plan, outcome.results, fig_dir or stem + "-figures")
+    summary, figures = write_sweep_outputs(plan, outcome, out, plots=not no_plots,
+                                           fig_dir=fig_dir)
     if not quiet:
         print_summary(con, plan, summary, outcome.counts)
     steps = float(outcome.results["steps"].fillna(0).sum())
     con.print(f"{outcome.computed} run(s) computed, {outcome.skipped} already stored, in "
-              f"{outcome.wall_s:.1f} s; wrote {out}, {stem}.summary.csv"
+              f"{outcome.wall_s:.1f} s; wrote {out}, {os.path.splitext(out)[0]}.summary.csv"
               + (f" and {len(figures)} figure(s)" if figures else ""))
     if outcome.computed and not quiet:
         con.print(f"({steps / max(outcome.wall_s, 1e-9):.3g} simulated steps/s over the "
@@ -706,17 +700,8 @@ def margins(pade_order, bode, csv_path):
                       f"{r['phase_margin_linearized_deg']:+.1f}")
     con = _console()
     con.print(table)
-    if csv_path:
-        import pandas as pd
-
-        pd.DataFrame(rows).to_csv(csv_path, index=False, float_format="%.6g")
-        con.print(f"wrote {csv_path}")
-    if bode:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        rc.bode_figure(pade_order).savefig(bode, dpi=100, bbox_inches="tight")
-        con.print(f"wrote {bode}")
+    for path in rc.save_margins(rows, csv_path, bode, pade_order):
+        con.print(f"wrote {path}")
 
 
 # ---------------------------------------------------------------- FMI (issue #13)

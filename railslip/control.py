@@ -728,6 +728,28 @@ def section7_controllers():
     return out
 
 
+def save_margins(rows, csv_path=None, bode_path=None, pade_order=6):
+    """Write :func:`section7_margins`'s rows to ``csv_path`` and the Bode plot of the
+    loops (:func:`bode_figure`) to ``bode_path`` (PNG); returns the paths written."""
+    written = []
+    if csv_path:
+        import pandas as pd
+
+        pd.DataFrame(rows).to_csv(csv_path, index=False, float_format="%.6g")
+        written.append(csv_path)
+    if bode_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = bode_figure(pade_order)
+        fig.savefig(bode_path, dpi=100, bbox_inches="tight")
+        plt.close(fig)
+        written.append(bode_path)
+    return written
+
+
 def section7_margins(pade_order=6):
     """Margins of the paper's slip loops at the adhesion peak and at the beam reference.
 

@@ -148,3 +148,19 @@ def write_figures(plan, results, folder, metrics=SUMMARY_METRICS):
         plt.close(fig)
         written.append(path)
     return written
+
+
+def write_sweep_outputs(plan, outcome, out, plots=True, fig_dir=None):
+    """Write a finished sweep's summary (``<stem>.summary.csv``), its provenance
+    (``<stem>.spec.json``) and, with ``plots``, its figures (``fig_dir``, default
+    ``<stem>-figures/``). Returns ``(summary DataFrame, figure paths)``."""
+    import os
+
+    from .runner import write_provenance
+
+    stem = os.path.splitext(out)[0]
+    summary = summarize(plan, outcome.results)
+    summary.to_csv(stem + ".summary.csv", index=False, float_format="%.6g")
+    write_provenance(plan, out)
+    figures = write_figures(plan, outcome.results, fig_dir or stem + "-figures") if plots else []
+    return summary, figures

@@ -141,3 +141,9 @@ def load_grid_spec(path):
         _tokens(name)
         axes[name] = values
     return base, axes
+
+
+def write_grid(results, path):
+    """Write :func:`vehicle_grid`'s table to a CSV file (9 significant digits)."""
+    results.to_csv(path, index=False, float_format="%.9g")
+    return path
