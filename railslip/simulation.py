@@ -60,6 +60,13 @@ def simulate(scenario, record=True):
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Before running, if the run would exceed :data:`railslip.rules.MAX_STEPS`
+        steps (``max_time / dt``); after the metrics-only first pass, if the
+        record would exceed :data:`railslip.rules.MAX_RECORD_BYTES`.
     """
     sc = scenario
     check_run_size(sc.max_time, sc.dt, sc.random_force_std, sc.random_force_interval,

@@ -18,7 +18,6 @@ from click.testing import CliRunner
 import railslip.presets  # noqa: F401  (registers the presets)
 from railslip.cli import main
 from railslip.config import ConfigError, parse_config
-from railslip.rules import MAX_DT, check_time_step
 from railslip.scenario import scenario_to_dict
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), os.pardir, "examples")
@@ -477,6 +476,7 @@ def test_nan_reads_not_a_number(text, field):
 
 # ------------------------------------------------------------------ 13. the dt rule
 def test_dt_rule_uses_the_configured_dead_time_and_one_bound(tmp_path):
+    MAX_DT = 0.01  # railslip.rules.MAX_DT, the one bound of --dt and run.dt
     cfg = _write(tmp_path, "c.toml", 'preset = "paper-section7"\n[actuator]\ndead_time = 0.1\n'
                                      '[run]\ninitial_speed_kmh = 5.0\nstop_speed_kmh = 1.0\n')
     # 0.1 s / 4 ms = 25 steps (0.15 s / 4 ms is not whole): accepted
@@ -494,6 +494,8 @@ def test_dt_rule_uses_the_configured_dead_time_and_one_bound(tmp_path):
 
 
 def test_check_time_step():
+    from railslip.rules import check_time_step
+
     assert check_time_step(1e-3, 0.15) == 1e-3
     assert check_time_step(0.01, 0.0) == 0.01
     for bad in (0.0, -1e-3, 0.011, float("nan"), True, "0.001"):
