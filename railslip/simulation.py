@@ -84,6 +84,13 @@ def simulate(scenario, record=True):
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Before running, if the run would exceed :data:`railslip.rules.MAX_STEPS`
+        steps (``max_time / dt``); after the metrics-only first pass, if the
+        record would exceed :data:`railslip.rules.MAX_RECORD_BYTES`.
     """
     from .dispatch import compiled
 
