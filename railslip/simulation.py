@@ -15,6 +15,19 @@ def _check_registered(component, registry, where):
                              f"{registry.what} (decorate it with @register)")
 
 
+def check_components(scenario):
+    """Refuse a scenario whose adhesion model, controller or (read) design model is not
+    registered; returns the design model the engine steps (None if the controller reads
+    none)."""
+    ctrl = scenario.controller
+    _check_registered(scenario.adhesion, ADHESION_MODELS, "adhesion")
+    _check_registered(ctrl, CONTROLLERS, "controller")
+    design = ctrl.design_model if ctrl.uses_design_mu else None
+    if design is not None:
+        _check_registered(design, ADHESION_MODELS, "controller.design_model")
+    return design
+
+
 def kernel_inputs(scenario, record=True):
     """Everything :func:`railslip.engine.run_kernel` needs, as arrays and scalars.
 
@@ -25,11 +38,7 @@ def kernel_inputs(scenario, record=True):
     sc = scenario
     veh = sc.vehicle
     ctrl = sc.controller
-    _check_registered(sc.adhesion, ADHESION_MODELS, "adhesion")
-    _check_registered(ctrl, CONTROLLERS, "controller")
-    design = ctrl.design_model if ctrl.uses_design_mu else None
-    if design is not None:
-        _check_registered(design, ADHESION_MODELS, "controller.design_model")
+    design = check_components(sc)
     normal0 = sc.initial_normal_force
     dt = float(sc.dt)
     rec_every = max(1, int(round(sc.record_interval / dt))) if sc.record_interval > 0 else 1

@@ -3,10 +3,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..components import ADHESION_MODELS, CONTROLLERS
 from ..layouts import STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 from ..plant import Vehicle
-from ..simulation import _check_registered
+from ..simulation import check_components
 from .layouts import AXLE, AXLE_CHANNELS, AXLE_METRICS, ESTIMATOR, VCHANNELS, VEHICLE, \
     VMETRICS, VRUN
 
@@ -26,11 +25,7 @@ def vehicle_inputs(vs, record=True):
     """The compiled loop's inputs in its argument order (without the outputs), and rows."""
     sc = vs.base
     ctrl = sc.controller
-    _check_registered(sc.adhesion, ADHESION_MODELS, "adhesion")
-    _check_registered(ctrl, CONTROLLERS, "controller")
-    design = ctrl.design_model if ctrl.uses_design_mu else None
-    if design is not None:
-        _check_registered(design, ADHESION_MODELS, "controller.design_model")
+    design = check_components(sc)
     n = vs.vehicle.axle_count
     dt = float(sc.dt)
     rec_every = max(1, int(round(sc.record_interval / dt))) if sc.record_interval > 0 else 1
