@@ -4,7 +4,10 @@
 
 - ``railslip/WheelSlip-v0``: the quarter model of the paper (one braked wheel),
   :class:`WheelSlipEnv`, with a vectorised version on the compiled lock-step
-  batch, :class:`WheelSlipVectorEnv` (``gymnasium.make_vec``).
+  batch, :class:`WheelSlipVectorEnv` (``gymnasium.make_vec``);
+- ``railslip/VehicleWSP-v0``: the N-axle vehicle of :mod:`railslip.vehicle`, one
+  action and one row of observations per axle,
+  :class:`~railslip.vehicle.gym.VehicleWSPEnv`.
 
 Each episode is one braking run of a :class:`~railslip.scenario.Scenario`,
 advanced by :mod:`railslip.stepping` (the engine's own component kernels), one
@@ -467,9 +470,11 @@ class ControllerPolicy:
 
 ENVIRONMENTS = {
     "railslip/WheelSlip-v0": ("railslip.gym:WheelSlipEnv", "railslip.gym:WheelSlipVectorEnv"),
+    "railslip/VehicleWSP-v0": ("railslip.vehicle.gym:VehicleWSPEnv", None),
 }
-"""Environment id -> (entry point, vector entry point). A multi-axle vehicle model
-adds ``railslip/VehicleWSP-v0`` here."""
+"""Environment id -> (entry point, vector entry point; ``None``: Gymnasium's own
+vector environments). ``railslip/VehicleWSP-v0`` is the N-axle vehicle
+(:mod:`railslip.vehicle.gym`)."""
 
 
 def register_environments():
@@ -481,6 +486,9 @@ def register_environments():
 
 register_environments()
 
+from .vehicle.gym import VEHICLE_OBSERVATIONS, VehicleControllerPolicy, VehicleWSPEnv  # noqa: E402
+
 __all__ = ["ControllerPolicy", "DEFAULT_CONFIG", "ENVIRONMENTS", "OBSERVATIONS",
            "VALVE_APPLY", "VALVE_HOLD", "VALVE_RELEASE", "WheelSlipEnv", "WheelSlipVectorEnv",
-           "register_environments"]
+           "register_environments", "VEHICLE_OBSERVATIONS", "VehicleControllerPolicy",
+           "VehicleWSPEnv"]

@@ -1,0 +1,174 @@
+"""railslip/VehicleWSP-v0 against Gymnasium itself (skipped without the 'gym' extra)."""
+import warnings
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium", minversion="1.0",
+                                reason='needs the gym extra: pip install ".[gym]"')
+
+import railslip.gym as rg  # noqa: E402
+from railslip import get_controller  # noqa: E402
+from railslip.units import GRAVITY  # noqa: E402
+from railslip.vehicle import get_vehicle_scenario, simulate_vehicle  # noqa: E402
+from railslip.vehicle.stepping import (J_LOCKS, J_SLIPERR, K_TEND, K_V,  # noqa: E402
+                                       K_VEST)
+
+SHORT = {"controller": "pi", "design_model": "beam"}
+
+
+def _episode(env, seed, policy=None, limit=None):
+    obs, info = env.reset(seed=seed)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    trace, rewards = [obs], []
+    while True:
+        action = policy(obs, info) if policy else env.action_space.sample()
+        obs, reward, terminated, truncated, info = env.step(action)
+        trace.append(obs)
+        rewards.append(reward)
+        if terminated or truncated or (limit and len(rewards) >= limit):
+            return np.array(trace), np.array(rewards), info, terminated, truncated
+
+
+@pytest.mark.parametrize("name", ["paper-vehicle", "all-axle-slide"])
+def test_check_env_passes(name):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make("railslip/VehicleWSP-v0", scenario=name).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no warning but the unbounded Box's two
+        warnings.filterwarnings("ignore", message=".*Box observation space (min|max)imum")
+        check_env(env)
+
+
+def test_registered_spaces_and_first_observation():
+    assert "railslip/VehicleWSP-v0" in rg.ENVIRONMENTS
+    env = gymnasium.make("railslip/VehicleWSP-v0")
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.shape == (4, len(rg.VEHICLE_OBSERVATIONS)) == obs.shape
+    assert env.action_space.shape == (4,) and obs.dtype == np.float32
+    v0 = 100 / 3.6
+    np.testing.assert_allclose(obs[:, 0], v0, rtol=1e-6)       # speed estimate
+    np.testing.assert_allclose(obs[:, 1], v0, rtol=1e-6)       # wheel speeds r w
+    np.testing.assert_array_equal(obs[:, 4], 0.0)              # no torque yet
+    assert info["time_s"] == 0.0 and "controller_rail_level" in info
+    # the vector version is Gymnasium's own
+    venv = gymnasium.make_vec("railslip/VehicleWSP-v0", num_envs=2)
+    obs, _ = venv.reset(seed=0)
+    assert obs.shape == (2, 4, len(rg.VEHICLE_OBSERVATIONS))
+
+
+def test_observation_is_the_estimate_not_the_true_speed():
+    """On the all-axle slide the fastest-axle estimate falls with the sliding wheels:
+    the agent sees the estimate, tens of km/h off the true speed."""
+    env = rg.VehicleWSPEnv("all-axle-slide", scenario_options=SHORT)
+    policy = rg.VehicleControllerPolicy(env)
+    obs, info = env.reset(seed=1)
+    policy.reset()
+    worst = 0.0
+    for _ in range(2500):
+        obs, _, terminated, truncated, info = env.step(policy(obs, info))
+        xv = env.stepper.xv
+        assert obs[0, 0] == np.float32(xv[K_VEST])
+        worst = max(worst, xv[K_V] - xv[K_VEST])
+        if terminated or truncated:
+            break
+    assert worst * 3.6 > 20.0
+
+
+def test_identical_seeds_identical_trajectories():
+    env = rg.VehicleWSPEnv(scenario_options=SHORT)
+    env.action_space.seed(5)
+    a = _episode(env, 11, limit=400)
+    env.action_space.seed(5)
+    b = _episode(env, 11, limit=400)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert env.scenario.base.seed == env.scenario.base.seed
+    seed_11 = env.scenario.base.seed
+    env.action_space.seed(5)
+    c = _episode(env, 12, limit=400)
+    assert env.scenario.base.seed != seed_11            # another random adhesion force
+    assert not np.array_equal(a[0], c[0])
+    # "base": the scenario's own seed whatever reset's
+    env = rg.VehicleWSPEnv(scenario_options=SHORT, noise_seed="base")
+    env.reset(seed=3)
+    assert env.scenario.base.seed == get_vehicle_scenario("paper-vehicle").base.seed
+
+
+def test_controllers_as_policies_replay_simulate_vehicle():
+    """Each axle's PI as a policy, every sample in float64: simulate_vehicle's run (to
+    rounding: the policy reads w back as r w / r); at 10 ms in float32, within 5e-4
+    (measured: +7.3 cm of 681 m, 1.1e-4)."""
+    env = rg.VehicleWSPEnv("all-axle-slide", control_interval=None, dtype=np.float64,
+                           noise_seed="base")
+    _, _, info, terminated, _ = _episode(env, 0, rg.VehicleControllerPolicy(env))
+    ref = simulate_vehicle(env.scenario, record=False)
+    assert terminated
+    for key in ("braking_distance_m", "braking_time_s", "estimator_max_error_m_s"):
+        assert info["metrics"][key] == pytest.approx(ref.metrics[key], rel=1e-9), key
+    assert [a["wheel_lock_events"] for a in info["axle_metrics"]] == \
+        [a["wheel_lock_events"] for a in ref.axle_metrics]
+    sc = get_vehicle_scenario("paper-vehicle", **SHORT)
+    ref = simulate_vehicle(sc, record=False).metrics
+    env = rg.VehicleWSPEnv(sc, noise_seed="base")
+    _, _, info, terminated, _ = _episode(env, 0, rg.VehicleControllerPolicy(env))
+    assert terminated
+    for key in ("braking_distance_m", "braking_time_s"):
+        assert info["metrics"][key] == pytest.approx(ref[key], rel=5e-4), key
+    # another controller than the scenario's
+    env = rg.VehicleWSPEnv(scenario_options=SHORT, noise_seed="base")
+    asmc = rg.VehicleControllerPolicy(env, get_controller("asmc", design_model="beam"))
+    _, _, info, terminated, _ = _episode(env, 0, asmc)
+    assert terminated and info["metrics"]["braking_distance_m"] < ref["braking_distance_m"]
+
+
+def test_reward_as_documented():
+    env = rg.VehicleWSPEnv(scenario_options=SHORT, decel_weight=2.0, slip_weight=0.5,
+                           lock_penalty=3.0)
+    env.reset(seed=0)
+    st = env.stepper
+    for action in (np.full(4, -0.5, np.float32), np.array([1, 1, -1, 0.2], np.float32)):
+        v0, t0 = st.xv[K_V], st.xv[K_TEND]
+        e0, l0 = st.xa[:, J_SLIPERR].copy(), st.xa[:, J_LOCKS].copy()
+        _, reward, *_ = env.step(action)
+        h = st.xv[K_TEND] - t0
+        assert h == pytest.approx(0.01)
+        expected = (2.0 * (v0 - st.xv[K_V]) / (GRAVITY * h)
+                    - 0.5 * np.sum(st.xa[:, J_SLIPERR] - e0) / h
+                    - 3.0 * np.sum(st.xa[:, J_LOCKS] - l0))
+        assert reward == pytest.approx(expected, rel=1e-12)
+    np.testing.assert_allclose(env.stepper["brake_command"],
+                               [8000.0, 8000.0, 0.0, 4800.0], rtol=1e-6)
+
+
+def test_full_brake_locks_every_axle_and_is_penalised():
+    env = rg.VehicleWSPEnv(scenario_options=SHORT, lock_penalty=10.0, slip_weight=0.0,
+                           decel_weight=0.0)
+    _, rewards, info, terminated, _ = _episode(env, 0, lambda o, i: np.ones(4, np.float32))
+    assert terminated
+    locks = [a["wheel_lock_events"] for a in info["axle_metrics"]]
+    assert all(n >= 1 for n in locks)
+    assert rewards.sum() == pytest.approx(-10.0 * sum(locks))
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="control_interval"):
+        rg.VehicleWSPEnv(control_interval=0.0015)
+    with pytest.raises(ValueError, match="unknown vehicle scenario"):
+        rg.VehicleWSPEnv("no-such-vehicle")
+    with pytest.raises(ValueError, match="noise_seed"):
+        rg.VehicleWSPEnv(noise_seed="always")
+    with pytest.raises(ValueError, match="lock_penalty"):
+        rg.VehicleWSPEnv(lock_penalty=float("nan"))
+    with pytest.raises(ValueError, match="scenario_options"):
+        rg.VehicleWSPEnv(get_vehicle_scenario("paper-vehicle"), scenario_options={"seed": 1})
+    with pytest.raises(TypeError, match="scenario"):
+        rg.VehicleWSPEnv(4)
+    env = rg.VehicleWSPEnv()
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(4, np.float32))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="one value per axle"):
+        env.step(np.zeros(3, np.float32))
