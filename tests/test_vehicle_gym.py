@@ -85,7 +85,6 @@ def test_identical_seeds_identical_trajectories():
     b = _episode(env, 11, limit=400)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
-    assert env.scenario.base.seed == env.scenario.base.seed
     seed_11 = env.scenario.base.seed
     env.action_space.seed(5)
     c = _episode(env, 12, limit=400)
@@ -172,3 +171,21 @@ def test_bad_arguments_are_refused():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="one value per axle"):
         env.step(np.zeros(3, np.float32))
+
+
+def test_example_script_runs_the_vehicle(capsys):
+    import importlib.util
+    import os
+
+    path = os.path.join(os.path.dirname(__file__), os.pardir, "examples", "gym_policies.py")
+    spec = importlib.util.spec_from_file_location("gym_policies", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--vehicle", "--episodes", "1", "--speed-kmh", "40"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines[1:]] == ["random", "PI", "ASMC"]
+    rows = [lines[i].split() for i in (1, 2, 3)]
+    returns = [float(r[-7]) for r in rows]
+    distances = [float(r[-5]) for r in rows]
+    assert returns[0] < min(returns[1:])  # the random policy locks every axle at once
+    assert all(20 < d < 400 for d in distances)
