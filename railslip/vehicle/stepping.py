@@ -43,19 +43,18 @@ from railslip.layouts import CONTROLLER_STATE_SLOTS, Layout, STATUS_NONFINITE, S
 from railslip.measurement import acceleration_filter
 from railslip.plant import bounded_random_force, disturbance_torque
 from railslip.slip import slip_ratio
-from railslip.vehicle.engine import (R_DT, R_TMAX, R_VSTOP,
-                                     R_LOCK, R_NOISE_DT, R_TAU_F, R_LAW, R_LAW_REF, R_PITCH_H,
-                                     R_CONDITIONING, R_CELL, R_DESIGN_NORMAL, V_MASS, V_RESIST, V_SPEED0,
-                                     V_TD_RATIO, V_TD_DECAY, V_TD_FREQ, V_BGROWTH, X_RADIUS,
-                                     X_NOMINAL, X_INERTIA, X_B0, X_LOAD, X_OFFSET, X_PITCH,
-                                     X_DELAY, X_LAG, X_MEAN, X_TMAX, E_KIND, E_DEC, E_ACC,
-                                     E_TAU_UP, E_TAU_DOWN, E_BIAS, T_START, T_END, T_LEVEL,
-                                     T_CONTAM, S_TIME, S_MASS, S_NORMAL, S_LEVEL, S_SLIPREF,
-                                     S_CTRL_LEVEL, CLEAN_RAIL, M_STOPPED, M_TIME, M_DISTANCE,
-                                     M_WORK, M_CONTACT, M_RESIST, M_VISCOUS, M_DISTURB, M_RANDOM,
-                                     M_KE0, M_KE1, M_MASS_E, M_EMAX, M_ERMS, M_END, M_STEPS,
-                                     M_STATUS, Q_PEAK, Q_MAE, Q_LOCKS, Q_WORK, Q_CONTACT, Q_MU,
-                                     Q_LEVEL)
+from railslip.vehicle.engine import (R_DT, R_TMAX, R_VSTOP, R_LOCK, R_NOISE_DT, R_TAU_F, R_LAW,
+                                     R_LAW_REF, R_PITCH_H, R_CONDITIONING, R_CELL, R_DESIGN_NORMAL,
+                                     V_MASS, V_RESIST, V_SPEED0, V_TD_RATIO, V_TD_DECAY, V_TD_FREQ,
+                                     V_BGROWTH, X_RADIUS, X_NOMINAL, X_INERTIA, X_B0, X_LOAD,
+                                     X_OFFSET, X_PITCH, X_DELAY, X_LAG, X_MEAN, X_TMAX, E_KIND,
+                                     E_DEC, E_ACC, E_TAU_UP, E_TAU_DOWN, E_BIAS, T_START, T_END,
+                                     T_LEVEL, T_CONTAM, S_TIME, S_MASS, S_NORMAL, S_LEVEL,
+                                     S_SLIPREF, S_CTRL_LEVEL, CLEAN_RAIL, M_STOPPED, M_TIME,
+                                     M_DISTANCE, M_WORK, M_CONTACT, M_RESIST, M_VISCOUS, M_DISTURB,
+                                     M_RANDOM, M_KE0, M_KE1, M_MASS_E, M_EMAX, M_ERMS, M_END,
+                                     M_STEPS, M_STATUS, Q_PEAK, Q_MAE, Q_LOCKS, Q_WORK, Q_CONTACT,
+                                     Q_MU, Q_LEVEL)
 from railslip.vehicle.plant import vehicle_plant_step
 
 # The generated dispatchers; None until compiled (see railslip.dispatch).
