@@ -2,12 +2,11 @@
 
 The estimate uses the plan only (nothing is run): at most ``run.max_time /
 run.dt`` steps per run of the base configuration, at :data:`STEPS_PER_S_PER_THREAD`
-(the batch engine's measured rate, docs/performance.md), and about
+(the batch engine's measured rate, docs/performance.md; a vehicle run counts
+``axles`` steps per time step), and about
 :data:`BYTES_PER_VALUE` bytes per stored value of a results row.
 """
 from dataclasses import dataclass
-
-from .execute import METRIC_COLUMNS
 
 MAX_RUNS = 1_000_000
 """Most runs of a sweep started without ``--yes`` (docs/sweeps.md)."""
@@ -45,10 +44,11 @@ class Budget:
 def estimate(plan, threads, todo=None):
     """:class:`Budget` of ``plan`` run on ``threads`` threads (``todo`` runs left)."""
     todo = plan.total if todo is None else int(todo)
-    sc = plan.base_scenario
-    steps = sc.max_time / sc.dt
+    sc = plan.base_run
+    # a vehicle step costs about one one-wheel step per axle
+    steps = sc.max_time / sc.dt * max(1, plan.max_axles)
     seconds = todo * steps / (STEPS_PER_S_PER_THREAD * max(1, threads))
-    columns = 4 + len(plan.axes) + 2 + len(METRIC_COLUMNS)  # run, group, sample, seed; status, error
+    columns = 4 + len(plan.axes) + 2 + len(plan.metric_columns)  # run, group, sample, seed; status, error
     row = BYTES_PER_VALUE * columns
     return Budget(plan.total, todo, steps, seconds, plan.total * row,
                   plan.total * row * MERGE_FACTOR)

@@ -8,6 +8,10 @@ error; a run that ends with a NaN state or at ``max_time`` is a row with status
 ``nonfinite`` or ``timeout`` and its message. If the compiled batch raises, the
 chunk is run again one run at a time and the runs that raise on their own are
 rows with status ``failed`` and the exception. Nothing is dropped.
+
+A vehicle sweep (``plan.kind == "vehicle"``) prepares and runs its chunks with
+:mod:`railslip.sweep.vehicle_runs` (the vehicle batch) and makes the same rows,
+with the vehicle's metric columns (``plan.metric_columns``).
 """
 import threading
 import time
@@ -20,6 +24,7 @@ from ..batch import PackedBatch, run_packed
 from ..layouts import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 from ..simulation import kernel_inputs
 from .spec import MAX_SEED, plan_from_json
+from .vehicle_runs import PreparedVehicleChunk, run_vehicle_chunk
 
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite", STATUS_TIMEOUT: "timeout"}
 METRIC_COLUMNS = tuple(m for m in METRICS if m != "status")
@@ -59,6 +64,8 @@ class PreparedChunk:
 
 def prepare_chunk(plan, indices):
     """Build and pack the runs ``indices`` of ``plan`` (see :class:`PreparedChunk`)."""
+    if plan.kind == "vehicle":
+        return PreparedVehicleChunk(plan, indices)
     return PreparedChunk(plan, indices)
 
 
@@ -87,16 +94,22 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
     """Run a prepared chunk; returns its rows as a :class:`pandas.DataFrame`."""
     t0 = time.perf_counter()
     failed = {}
-    try:
-        metrics, _, _ = run_packed(prepared.packed, False, parallel, threads)
-    except Exception:  # noqa: BLE001  (find the culprit runs and record them)
-        metrics, failed = _one_by_one(plan, prepared, parallel, threads)
-    elapsed = time.perf_counter() - t0
     n = len(prepared.runs)
-    full = np.full((n, len(METRICS)), np.nan)
+    if plan.kind == "vehicle":
+        names = ("status",) + tuple(plan.metric_columns)
+        metrics, codes, failed = run_vehicle_chunk(plan, prepared, parallel, threads)
+        metrics = np.column_stack([codes.astype(float), metrics])
+    else:
+        names = METRICS.names
+        try:
+            metrics, _, _ = run_packed(prepared.packed, False, parallel, threads)
+        except Exception:  # noqa: BLE001  (find the culprit runs and record them)
+            metrics, failed = _one_by_one(plan, prepared, parallel, threads)
+    elapsed = time.perf_counter() - t0
+    full = np.full((n, len(names)), np.nan)
     if prepared.ok:
         full[prepared.ok] = metrics
-    status_col = METRICS.index("status")
+    status_col = names.index("status")
     rows = {"run": np.array(prepared.indices, dtype=np.int64),
             "group": np.array([r.group for r in prepared.runs], dtype=np.int64),
             "sample": np.array([r.sample for r in prepared.runs], dtype=np.int64)}
@@ -115,7 +128,7 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
             continue
         code = int(full[i, status_col])
         status.append(STATUS_NAMES[code])
-        t_end = full[i, METRICS.index("end_time_s")]
+        t_end = full[i, names.index("end_time_s")]
         if code == STATUS_NONFINITE:
             message.append(f"a state became NaN or infinite at t = {t_end:.6g} s")
         elif code == STATUS_TIMEOUT:
@@ -124,7 +137,7 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
             message.append("")
     rows["status"] = status
     rows["error"] = message
-    for j, name in enumerate(METRICS):
+    for j, name in enumerate(names):
         if name != "status":
             rows[name] = full[:, j]
     df = pd.DataFrame(rows)

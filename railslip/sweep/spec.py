@@ -25,6 +25,14 @@ A parameter is a path into the base configuration's keys (``run.initial_speed_km
 file naming them (its events, rail levels, adhesion model and controller) are
 copied from the resolved preset first, so a path can change one value of them.
 
+A base that is a vehicle configuration (what ``railslip simulate`` runs as a
+vehicle, :func:`railslip.vehicle.config.is_vehicle_config`) makes a sweep of
+vehicle runs (:attr:`SweepPlan.kind` ``"vehicle"``): paths are then that file's
+keys (``vehicle.axles[2].wheel_radius``, ``track.patches[0].level``,
+``estimator.kind``, ``quarter.mass``, ``adhesion.k_a``) and every run is built by
+:func:`railslip.vehicle.config.vehicle_from_dict` and run in the vehicle batch
+(:mod:`railslip.sweep.vehicle_runs`).
+
 Run ``i`` of grid point ``g`` and sample ``j`` has index ``g * runs + j``. Its
 Monte-Carlo draws and its noise seed come from ``SeedSequence([seed, j, .])``
 only: results do not depend on workers or chunking, and all grid points see
@@ -48,8 +56,9 @@ from ..config import ConfigError, read_toml
 from ..rules import MAX_DELAY_STEPS, MAX_STEPS
 from ..validation import check_number
 from .distributions import _draw, _extremes
-from .paths import _present, _section_from_scenario, _section_of, _set, config_to_scenario, \
-    parse_path
+from .paths import _present, _section_from_scenario, _section_of, _set, parse_path
+from .vehicle_runs import axle_count, build_scenario, is_axle_path, pad_axles, quarter_of, \
+    run_kind, vehicle_metric_columns
 from .schema import MAX_SEED, RESERVED, GridAxis, MonteCarloAxis, SpecError, SweepSection, \
     _kind, _spec_message
 
@@ -88,6 +97,7 @@ class SweepPlan:
         self.grid = self.spec.grid
         self.monte_carlo = self.spec.monte_carlo
         self.axes = [a.parameter for a in self.grid] + [a.parameter for a in self.monte_carlo]
+        self.kind = run_kind(self.base)
         self._tokens = {}
         for kind, axes in (("grid", self.grid), ("monte_carlo", self.monte_carlo)):
             for i, axis in enumerate(axes):
@@ -95,9 +105,10 @@ class SweepPlan:
                     self._tokens[axis.parameter] = parse_path(axis.parameter)
                 except ValueError as exc:
                     raise SpecError(f"{source}: {kind}[{i}].parameter: {exc}") from None
+        reserved = RESERVED | set(vehicle_metric_columns(32) if self.kind == "vehicle" else ())
         for kind, axes in (("grid", self.grid), ("monte_carlo", self.monte_carlo)):
             for i, axis in enumerate(axes):
-                if axis.parameter in RESERVED:
+                if axis.parameter in reserved:
                     raise SpecError(
                         f"{source}: {kind}[{i}].parameter: {axis.parameter!r} is a column "
                         "of the results (run, group, sample, status, error, the metrics and "
@@ -117,13 +128,14 @@ class SweepPlan:
                             "run.seed; set noise_seed = 'base'")
         self._cache = {}
         try:
-            self.base_scenario = config_to_scenario(copy.deepcopy(self.base), "base")
-            _check_size(self.base_scenario)
+            self.base_scenario = build_scenario(self.kind, copy.deepcopy(self.base), "base")
+            _check_size(quarter_of(self.base_scenario))
         except (ConfigError, ValueError) as exc:
             raise SpecError(f"{source}: {exc}") from None
         self.grid_points = list(itertools.product(*[a.values for a in self.grid]))
         self.n_groups = len(self.grid_points)
         self.total = self.n_groups * self.runs_per_group
+        self.max_axles = axle_count(self.base_scenario)
         self._validate_axes()
 
     # ------------------------------------------------------------ identity
@@ -145,6 +157,31 @@ class SweepPlan:
     @property
     def name(self):
         return self.spec.name or "sweep"
+
+    @property
+    def base_run(self):
+        """The base's one-wheel :class:`~railslip.scenario.Scenario` (a vehicle's ``base``)."""
+        return quarter_of(self.base_scenario)
+
+    @property
+    def metric_columns(self):
+        """Metric columns of a results row (a vehicle sweep adds ``axle<N>_<metric>``)."""
+        if self.kind == "vehicle":
+            return vehicle_metric_columns(self.max_axles)
+        from .execute import METRIC_COLUMNS
+
+        return METRIC_COLUMNS
+
+    @property
+    def summary_metrics(self):
+        """Metrics the summary and the figures show."""
+        if self.kind == "vehicle":
+            from .vehicle_runs import VEHICLE_SUMMARY_METRICS
+
+            return VEHICLE_SUMMARY_METRICS
+        from .execute import SUMMARY_METRICS
+
+        return SUMMARY_METRICS
 
     # ------------------------------------------------------------ runs
     def group_values(self, group):
@@ -195,11 +232,12 @@ class SweepPlan:
                     _set(pre, tokens[p], v, p)
             ref = self._reference(pre)
             for s in need:
-                _set(data, s.split("."), copy.deepcopy(_section_from_scenario(s, ref)), s)
+                _set(data, s.split("."),
+                     copy.deepcopy(_section_from_scenario(s, quarter_of(ref))), s)
         if "actuator.dead_time" in values:
             dead = check_number("actuator.dead_time", values["actuator.dead_time"], low=0)
             dt = values.get("run.dt", (data.get("run") or {}).get("dt"))
-            dt = ref.dt if dt is None else dt
+            dt = quarter_of(ref).dt if dt is None else dt
             try:
                 dt = check_number("run.dt", dt, low=0, low_open=True)
             except ValueError:
@@ -209,10 +247,15 @@ class SweepPlan:
                     raise ValueError(f"actuator.dead_time: at most {MAX_DELAY_STEPS:.0e} steps "
                                      f"of run.dt, got {dead} s / {dt} s = {dead / dt:.3g}")
                 values["actuator.dead_time"] = round(dead / dt) * dt
+        axle_paths = [p for p in values if self.kind == "vehicle" and is_axle_path(tokens[p])]
         for p, v in values.items():
-            _set(data, tokens[p], v, p)
-        sc = config_to_scenario(data, "run")
-        _check_size(sc)
+            if p not in axle_paths:
+                _set(data, tokens[p], v, p)
+        for p in axle_paths:  # after vehicle.axle_count, which may be an axis too
+            pad_axles(data, tokens[p][2])
+            _set(data, tokens[p], values[p], p)
+        sc = build_scenario(self.kind, data, "run")
+        _check_size(quarter_of(sc))
         return sc, values
 
     def _reference(self, data):
@@ -221,7 +264,7 @@ class SweepPlan:
         if key not in self._cache:
             if len(self._cache) > 256:
                 self._cache.clear()
-            self._cache[key] = config_to_scenario(data, "run")
+            self._cache[key] = build_scenario(self.kind, data, "run")
         return self._cache[key]
 
     # ------------------------------------------------------------ validation
@@ -250,22 +293,24 @@ class SweepPlan:
         if self._dead is not None and parameter != "actuator.dead_time":
             values["actuator.dead_time"] = self._dead
         try:
-            self.scenario(values)
+            sc, _ = self.scenario(values)
         except (ConfigError, ValueError, TypeError, OverflowError) as exc:
             raise SpecError(f"{self.source}: {where} ({parameter} = {value!r}): "
                             f"{_strip(str(exc))}") from None
+        self.max_axles = max(self.max_axles, axle_count(sc))
 
     def _check_rail_levels(self):
         """A level under rail.levels must be a condition some run uses."""
-        sc = self.base_scenario
+        sc = self.base_run
         used = {sc.initial_rail} | {e.rail for e in sc.events if e.rail}
+        if self.kind == "vehicle":  # the track's patches use levels too
+            used |= {p.rail for p in self.base_scenario.track.patches}
+        names = r"rail\.initial|events\[\d+\]\.rail|track\.patches\[\d+\]\.rail"
         for axis in self.grid:
-            if axis.parameter == "rail.initial" or re.fullmatch(r"events\[\d+\]\.rail",
-                                                               axis.parameter):
+            if re.fullmatch(names, axis.parameter):
                 used |= {v for v in axis.values if isinstance(v, str)}
         for axis in self.monte_carlo:
-            if axis.values is not None and (axis.parameter == "rail.initial" or re.fullmatch(
-                    r"events\[\d+\]\.rail", axis.parameter)):
+            if axis.values is not None and re.fullmatch(names, axis.parameter):
                 used |= {v for v in axis.values if isinstance(v, str)}
         for kind, axes in (("grid", self.grid), ("monte_carlo", self.monte_carlo)):
             for i, axis in enumerate(axes):

@@ -11,8 +11,6 @@ import os
 import numpy as np
 import pandas as pd
 
-from .execute import SUMMARY_METRICS
-
 STATS = ("mean", "p5", "p50", "p95")
 
 
@@ -29,8 +27,10 @@ def _fmt(v):
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
-def summarize(plan, results, metrics=SUMMARY_METRICS):
-    """One row per group and metric: runs, failed, mean, p5, p50, p95."""
+def summarize(plan, results, metrics=None):
+    """One row per group and metric: runs, failed, mean, p5, p50, p95 (``metrics``:
+    default the plan's :attr:`~railslip.sweep.spec.SweepPlan.summary_metrics`)."""
+    metrics = plan.summary_metrics if metrics is None else metrics
     labels = group_labels(plan, results)
     rows = []
     for g, df in results.groupby("group", sort=True):
@@ -77,8 +77,9 @@ def print_summary(console, plan, summary, counts):
         console.print(table)
 
 
-def write_figures(plan, results, folder, metrics=SUMMARY_METRICS):
+def write_figures(plan, results, folder, metrics=None):
     """Write distributions.png (and heatmap.png for a 2-D grid) into ``folder``."""
+    metrics = plan.summary_metrics if metrics is None else metrics
     import matplotlib
 
     matplotlib.use("Agg")

@@ -236,6 +236,16 @@ def run_vehicle_batch(scenarios, parallel=True):
                          f"{sorted(counts)}")
     n = counts.pop()
     ins = [vehicle_inputs(s, record=False)[0] for s in scenarios]
+    return run_vehicle_inputs(ins, n, parallel)
+
+
+def run_vehicle_inputs(ins, n, parallel=True, threads=None):
+    """:func:`run_vehicle_batch` of runs already packed by :func:`vehicle_inputs`
+    (``record=False``), all with ``n`` axles; ``threads`` limits the parallel loop
+    (default: all numba threads). The sweeps (:mod:`railslip.sweep.vehicle_runs`)
+    pack each run once, so a run that cannot be packed is a row, not a failed batch."""
+    import numba
+
     col = list(zip(*ins))
     sched = [np.vstack([s, np.full((1, s.shape[1]), np.inf)]) for s in col[4]]
     track = [np.vstack([t, [[np.inf, np.inf, 1.0, 0.0]]]) for t in col[3]]
@@ -245,12 +255,20 @@ def run_vehicle_batch(scenarios, parallel=True):
             np.array(col[11]), np.array(col[12], dtype=np.int64), _pad(list(col[13])),
             np.array(col[14], dtype=np.int64), _pad([np.atleast_1d(c) for c in col[15]]))
     # empty noise arrays must stay empty (size 0 means no noise), not zero-padded
-    R = len(scenarios)
+    R = len(ins)
     record = np.zeros((R, 0, VCHANNELS.size + n * AXLE_CHANNELS.size))
     metrics = np.zeros((R, VMETRICS.size))
     axle_metrics = np.zeros((R, n, AXLE_METRICS.size))
     rows = np.zeros(R, dtype=np.int64)
     eng = _engine()
-    fn = eng.vehicle_batch_parallel if parallel else eng.vehicle_batch_serial
-    fn(*args, record, metrics, axle_metrics, rows)
+    if not parallel:
+        eng.vehicle_batch_serial(*args, record, metrics, axle_metrics, rows)
+        return metrics, axle_metrics
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        eng.vehicle_batch_parallel(*args, record, metrics, axle_metrics, rows)
+    finally:
+        numba.set_num_threads(previous)
     return metrics, axle_metrics
