@@ -252,7 +252,7 @@ class SweepPlan:
             if p not in axle_paths:
                 _set(data, tokens[p], v, p)
         for p in axle_paths:  # after vehicle.axle_count, which may be an axis too
-            pad_axles(data, tokens[p][2])
+            pad_axles(data, tokens[p][2], p)
             _set(data, tokens[p], values[p], p)
         sc = build_scenario(self.kind, data, "run")
         _check_size(quarter_of(sc))

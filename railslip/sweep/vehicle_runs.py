@@ -80,10 +80,11 @@ def is_axle_path(tokens):
     return len(tokens) > 3 and tokens[:2] == ["vehicle", "axles"] and isinstance(tokens[2], int)
 
 
-def pad_axles(data, i):
+def pad_axles(data, i, path="vehicle.axles"):
     """Let ``vehicle.axles[i]`` name axle ``i + 1`` of a configuration that gives
     ``vehicle.axle_count`` but lists fewer ``[[vehicle.axles]]`` tables (none with an
     ``index``): empty tables are added up to it (an empty table changes nothing).
+    An index past the axle count is refused (``ValueError`` naming ``path``).
     Otherwise ``data`` is left as it is and the path's index must exist."""
     veh = data.get("vehicle")
     if not isinstance(veh, dict) or not isinstance(veh.get("axle_count"), int):
@@ -94,7 +95,10 @@ def pad_axles(data, i):
     if not isinstance(axles, list) or any(not isinstance(a, dict) or "index" in a
                                           for a in axles):
         return
-    while len(axles) <= i < veh["axle_count"]:
+    if i >= max(veh["axle_count"], len(axles)):
+        raise ValueError(f"{path}: index {i} out of range: the vehicle has "
+                         f"{veh['axle_count']} axles (vehicle.axle_count), indices from 0")
+    while len(axles) <= i:
         axles.append({})
 
 
