@@ -217,7 +217,8 @@ def _simulate_vehicle(config, out_dir, dt, seed, no_plots):
         sys.exit(1)
 
 
-@main.command("vehicle-grid", short_help="Grid sweep of a vehicle configuration.")
+@main.command("vehicle-grid", short_help="Grid sweep of a vehicle configuration to a CSV "
+                                         "(a shortcut; see sweep).")
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--out", "out_csv", required=True, type=click.Path(dir_okay=False),
               help="CSV of the results: one row per run (the axis values, the vehicle's and "
@@ -226,7 +227,10 @@ def vehicle_grid_cmd(spec, out_csv):
     """Run the Cartesian product of the [[grid]] axes over the vehicle configuration in
     [base] (docs/vehicle.md): any key is an axis (vehicle.axles[2].wheel_radius,
     track.patches[0].length, estimator.kind, adhesion.k_a, ...). Every run is checked
-    before any runs; the runs share the compiled vehicle batch."""
+    before any runs; the runs share the compiled vehicle batch.
+
+    A shortcut: one CSV, in memory, grid axes only. 'railslip sweep' runs the same
+    spec with Monte-Carlo axes, the resumable Parquet store and Dask."""
     from . import presets  # noqa: F401
     from .config import ConfigError
     from .vehicle.sweep import load_grid_spec, vehicle_grid, write_grid
@@ -484,6 +488,7 @@ Examples:
   railslip sweep examples/sweep-mc.toml --out results/mc.parquet
   railslip sweep examples/sweep-grid.toml --out results/grid.parquet --workers 2
   railslip sweep spec.toml --out r.parquet --scheduler tcp://10.0.0.5:8786
+  railslip sweep examples/vehicle-sweep.toml --out results/vehicle.parquet
 """
 
 
@@ -518,7 +523,12 @@ def sweep(spec, out, workers, scheduler, chunk_size, fig_dir, no_plots, overwrit
     simulate' file holds) and axes over any of its parameters: [[grid]] tables
     (parameter, values; their Cartesian product) and [[monte_carlo]] tables
     (parameter, distribution and its parameters; 'runs' samples per grid point).
-    The whole spec is checked before anything runs or is written.
+    The whole spec is checked before anything runs or is written. A [base] that
+    is a vehicle configuration ([vehicle] axle_count or [[vehicle.axles]],
+    [track], [estimator]) runs the N-axle vehicle: any of its keys is an axis
+    (vehicle.axles[2].wheel_radius, track.patches[0].length, estimator.kind,
+    ...) and the rows hold the vehicle's and every axle's metrics
+    (axle1_peak_slip_ratio, ...; docs/sweeps.md, "Vehicle sweeps").
 
     Writes OUT (Parquet, one row per run: its inputs, status, error message and
     every metric), OUT's stem + .summary.csv (mean, p5, p50, p95 of each metric

@@ -2,8 +2,8 @@
 
 The estimate uses the plan only (nothing is run): at most ``run.max_time /
 run.dt`` steps per run of the base configuration, at :data:`STEPS_PER_S_PER_THREAD`
-(the batch engine's measured rate, docs/performance.md; a vehicle run counts
-``axles`` steps per time step), and about
+(the batch engine's measured rate, docs/performance.md; for a vehicle sweep
+:data:`AXLE_STEPS_PER_S_PER_THREAD` divided by the axle count, docs/vehicle.md), and about
 :data:`BYTES_PER_VALUE` bytes per stored value of a results row.
 """
 from dataclasses import dataclass
@@ -14,6 +14,10 @@ MAX_RUNS = 1_000_000
 STEPS_PER_S_PER_THREAD = 5.0e6
 """Batch-engine steps per second and thread (measured 4.9e6-7.2e6 on the reference
 machine, docs/performance.md); an estimate, the progress shows the real rate."""
+
+AXLE_STEPS_PER_S_PER_THREAD = 3.0e6
+"""Vehicle-batch axle-steps (time steps x axles) per second and thread (measured 3.0e6
+for 4 axles on the reference machine, docs/vehicle.md)."""
 
 BYTES_PER_VALUE = 8
 """Bytes per value of a results row on disk (Parquet of float64/int64 columns)."""
@@ -32,11 +36,12 @@ class Budget:
     seconds: float  # upper bound on the compute time of the runs to do
     disk_bytes: float
     memory_bytes: float
+    rate: float = STEPS_PER_S_PER_THREAD  # steps per second and thread assumed
 
     def text(self, threads):
         return (f"{self.runs:,} runs ({self.todo:,} to compute); at most "
                 f"{self.steps_per_run:.3g} steps per run -> at most ~{_duration(self.seconds)} "
-                f"on {threads} thread(s) at ~{STEPS_PER_S_PER_THREAD:.0e} steps/s each; "
+                f"on {threads} thread(s) at ~{self.rate:.2g} steps/s each; "
                 f"results ~{_size(self.disk_bytes)} on disk, ~{_size(self.memory_bytes)} of "
                 "memory to merge them")
 
@@ -45,13 +50,14 @@ def estimate(plan, threads, todo=None):
     """:class:`Budget` of ``plan`` run on ``threads`` threads (``todo`` runs left)."""
     todo = plan.total if todo is None else int(todo)
     sc = plan.base_run
-    # a vehicle step costs about one one-wheel step per axle
-    steps = sc.max_time / sc.dt * max(1, plan.max_axles)
-    seconds = todo * steps / (STEPS_PER_S_PER_THREAD * max(1, threads))
+    steps = sc.max_time / sc.dt
+    rate = (AXLE_STEPS_PER_S_PER_THREAD / plan.max_axles if plan.kind == "vehicle"
+            else STEPS_PER_S_PER_THREAD)
+    seconds = todo * steps / (rate * max(1, threads))
     columns = 4 + len(plan.axes) + 2 + len(plan.metric_columns)  # run, group, sample, seed; status, error
     row = BYTES_PER_VALUE * columns
     return Budget(plan.total, todo, steps, seconds, plan.total * row,
-                  plan.total * row * MERGE_FACTOR)
+                  plan.total * row * MERGE_FACTOR, rate)
 
 
 def check_cap(budget, yes):
