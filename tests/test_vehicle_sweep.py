@@ -221,3 +221,31 @@ def test_vehicle_sweep_on_dask_equals_local(tmp_path):
         res = run_sweep(plan, str(tmp_path / "d.parquet"), scheduler=cluster.scheduler_address,
                         chunk_size=3).results
     pd.testing.assert_frame_equal(local, res, rtol=RTOL, atol=0)
+
+
+def test_example_vehicle_sweep_parses_and_estimates_with_the_vehicle_rate():
+    from railslip.sweep import load_spec
+    from railslip.sweep.budget import AXLE_STEPS_PER_S_PER_THREAD, estimate
+
+    root = os.path.join(os.path.dirname(__file__), os.pardir)
+    plan = load_spec(os.path.join(root, "examples", "vehicle-sweep.toml"))
+    assert plan.kind == "vehicle" and plan.total == 120 and plan.max_axles == 4
+    budget = estimate(plan, 2)
+    assert budget.rate == AXLE_STEPS_PER_S_PER_THREAD / 4
+    assert budget.seconds == pytest.approx(120 * budget.steps_per_run / (2 * budget.rate))
+    vs, _ = plan.scenario(plan.run(25).values)  # group 1: ideal, worn wheel on axle 3
+    assert vs.vehicle.axles[2].wheel_radius == 0.425
+    assert "7.5e+05 steps/s" in budget.text(2)
+
+
+def test_a_plan_built_directly_stays_one_wheel_unless_asked():
+    """The Gymnasium environments build SweepPlan(raw) and drive the one-wheel model:
+    a vehicle base is refused there as before."""
+    from railslip.sweep import SpecError, SweepPlan
+
+    raw = read_toml(SPEC)
+    with pytest.raises(SpecError, match="vehicle.axle_count: unknown field"):
+        SweepPlan(raw, "gym")
+    assert SweepPlan(raw, "v", ("quarter", "vehicle")).kind == "vehicle"
+    assert parse_spec(SPEC.replace("[base.vehicle]\naxle_count = 4\n", "").split(
+        "[base.track]")[0]).kind == "quarter"

@@ -83,9 +83,15 @@ class SweepPlan:
         The spec as parsed from TOML.
     source : str
         Name used in error messages.
+    kinds : tuple of str
+        Kinds of run accepted: ``"quarter"`` (the one-wheel model) and
+        ``"vehicle"``. The default, the one-wheel model only, is what the
+        Gymnasium environments (:mod:`railslip.gym`) drive: there a vehicle base
+        is refused as before (``vehicle.axle_count: unknown field``).
+        :func:`parse_spec`, :func:`load_spec` and :func:`plan_from_json` accept both.
     """
 
-    def __init__(self, raw, source="<spec>"):
+    def __init__(self, raw, source="<spec>", kinds=("quarter",)):
         self.raw = copy.deepcopy(raw)
         self.source = source
         try:
@@ -98,6 +104,8 @@ class SweepPlan:
         self.monte_carlo = self.spec.monte_carlo
         self.axes = [a.parameter for a in self.grid] + [a.parameter for a in self.monte_carlo]
         self.kind = run_kind(self.base)
+        if self.kind not in kinds:  # built as the one-wheel model: its own error
+            self.kind = "quarter"
         self._tokens = {}
         for kind, axes in (("grid", self.grid), ("monte_carlo", self.monte_carlo)):
             for i, axis in enumerate(axes):
@@ -342,20 +350,24 @@ def _strip(msg):
     return msg[len("run: "):] if msg.startswith("run: ") else msg
 
 
+KINDS = ("quarter", "vehicle")
+"""Kinds of run a sweep spec may hold (:attr:`SweepPlan.kind`)."""
+
+
 def parse_spec(text, source="<spec>"):
     """Parse and validate a sweep spec from TOML text (raises :class:`SpecError`)."""
-    return SweepPlan(read_toml(text, source, error=SpecError), source)
+    return SweepPlan(read_toml(text, source, error=SpecError), source, KINDS)
 
 
 def load_spec(path):
     """Read and validate a sweep spec file; returns a :class:`SweepPlan`."""
-    return SweepPlan(read_toml(path=path, error=SpecError), str(path))
+    return SweepPlan(read_toml(path=path, error=SpecError), str(path), KINDS)
 
 
 @functools.lru_cache(maxsize=8)
 def plan_from_json(text, source="<spec>"):
     """A :class:`SweepPlan` from its raw spec as JSON (cached per process, for workers)."""
-    return SweepPlan(json.loads(text), source)
+    return SweepPlan(json.loads(text), source, KINDS)
 
 
 __all__ = ["GridAxis", "MAX_DELAY_STEPS", "MAX_SEED", "MAX_STEPS", "MonteCarloAxis", "RESERVED",
