@@ -249,3 +249,29 @@ def test_a_plan_built_directly_stays_one_wheel_unless_asked():
     assert SweepPlan(raw, "v", ("quarter", "vehicle")).kind == "vehicle"
     assert parse_spec(SPEC.replace("[base.vehicle]\naxle_count = 4\n", "").split(
         "[base.track]")[0]).kind == "quarter"
+
+
+def test_failed_vehicle_runs_are_rows_with_their_status(tmp_path):
+    # each value builds alone; stop speed 20 km/h above an initial 10 km/h does not
+    # (invalid); 1 s is too short to stop from 30 km/h (timeout)
+    text = SPEC.replace("runs = 2", "runs = 1").split("[[grid]]")[0] + """
+[[grid]]
+parameter = "run.initial_speed_kmh"
+values = [30.0, 10.0]
+[[grid]]
+parameter = "run.stop_speed_kmh"
+values = [5.0, 20.0]
+[[grid]]
+parameter = "run.max_time"
+values = [30.0, 1.0]
+"""
+    df = run_sweep(parse_spec(text), str(tmp_path / "f.parquet"), workers=2).results
+    by = {(r["run.initial_speed_kmh"], r["run.stop_speed_kmh"], r["run.max_time"]): r
+          for _, r in df.iterrows()}
+    assert by[(30.0, 5.0, 30.0)]["status"] == "ok"
+    timeout = by[(30.0, 5.0, 1.0)]
+    assert timeout["status"] == "timeout" and "max_time" in timeout["error"]
+    assert timeout["end_time_s"] == pytest.approx(1.0)
+    invalid = by[(10.0, 20.0, 30.0)]
+    assert invalid["status"] == "invalid" and "stop_speed" in invalid["error"]
+    assert np.isnan(invalid["braking_distance_m"]) and np.isnan(invalid["axle1_brake_work_J"])

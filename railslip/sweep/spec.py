@@ -28,7 +28,7 @@ copied from the resolved preset first, so a path can change one value of them.
 A base that is a vehicle configuration (what ``railslip simulate`` runs as a
 vehicle, :func:`railslip.vehicle.config.is_vehicle_config`) makes a sweep of
 vehicle runs (:attr:`SweepPlan.kind` ``"vehicle"``): paths are then that file's
-keys (``vehicle.axles[2].wheel_radius``, ``track.patches[0].level``,
+keys (``vehicle.axles[2].wheel_radius``, ``track.patches[0].rail``,
 ``estimator.kind``, ``quarter.mass``, ``adhesion.k_a``) and every run is built by
 :func:`railslip.vehicle.config.vehicle_from_dict` and run in the vehicle batch
 (:mod:`railslip.sweep.vehicle_runs`).
