@@ -154,23 +154,34 @@ values = [2, 4]
     assert set(AGGREGATES) <= set(df)
 
 
+PARTIAL = """
+import sys
+from railslip.sweep import load_spec, run_sweep
+seen = []
+def interrupt(df):
+    seen.append(len(df))
+    if len(seen) == 2:
+        raise KeyboardInterrupt  # as Ctrl-C after two chunks were stored
+try:
+    run_sweep(load_spec(sys.argv[1]), sys.argv[2], workers=2, chunk_size=2, on_chunk=interrupt)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
 def test_resume_after_a_partial_run(tmp_path):
-    plan = parse_spec(SPEC, "v.toml")
-    out = str(tmp_path / "r.parquet")
-    seen = []
-
-    def interrupt(df):
-        seen.append(len(df))
-        if len(seen) == 2:
-            raise KeyboardInterrupt  # as Ctrl-C after two chunks were stored
-
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(plan, out, workers=2, chunk_size=2, on_chunk=interrupt)
-    assert not os.path.exists(out)
-    assert len([f for f in os.listdir(out + ".parts") if f.endswith(".parquet")]) == 2
-    # the same sweep from the command line computes only the missing runs
+    # the partial run in a fresh process, as the command's: the fingerprint covers the
+    # registered components, and other tests register theirs in this one
     spec = tmp_path / "v.toml"
     spec.write_text(SPEC)
+    out = str(tmp_path / "r.parquet")
+    res = subprocess.run([sys.executable, "-c", PARTIAL, str(spec), out], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert res.returncode == 130, res.stderr
+    assert not os.path.exists(out)
+    assert len([f for f in os.listdir(out + ".parts") if f.endswith(".parquet")]) == 2
+    plan = parse_spec(SPEC, "v.toml")
+    # the same sweep from the command line computes only the missing runs
     res = _cli("sweep", str(spec), "--out", "r.parquet", "--chunk-size", "2", "--no-plots",
                cwd=tmp_path)
     assert res.returncode == 0, res.stderr
@@ -182,6 +193,10 @@ def test_resume_after_a_partial_run(tmp_path):
                                   rtol=RTOL, atol=0)
     assert not os.path.exists(out + ".parts")
     # a vehicle sweep with other values does not mix with these results
+    other = tmp_path / "other.toml"
+    other.write_text(SPEC.replace("high = 1.2", "high = 1.3"))
+    res = _cli("sweep", str(other), "--out", "r.parquet", "--no-plots", cwd=tmp_path)
+    assert res.returncode == 2 and "different sweep" in res.stderr, res.stderr
     with pytest.raises(StoreError):
         run_sweep(parse_spec(SPEC.replace("high = 1.2", "high = 1.3")), out)
 
