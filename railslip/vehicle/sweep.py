@@ -1,13 +1,18 @@
-"""Grid sweeps of vehicle runs: any key of a vehicle configuration is an axis.
+"""Grid sweeps of vehicle runs in memory: the shortcut behind ``railslip vehicle-grid``.
 
 ``vehicle_grid(base, {"estimator.kind": ["fastest_axle", "accelerometer"],
 "track.patches[0].length": [50.0, 100.0]})`` builds the Cartesian product of the
 axes over a vehicle configuration (a dict as its TOML file holds, or a path),
 checks every run's configuration first (a bad value raises
 :class:`railslip.config.ConfigError` naming the axis before anything runs), runs
-them all in the compiled vehicle batch (:func:`run_vehicle_batch`) and returns one
-row per run: the axis values, the vehicle's metrics and the per-axle metrics as
-``axle<N>_<metric>`` columns.
+them all in the compiled vehicle batch and returns one row per run: the axis
+values, the vehicle's metrics and the per-axle metrics as ``axle<N>_<metric>``
+columns.
+
+It is the sweep's own plan and executor (:mod:`railslip.sweep.spec`,
+:mod:`railslip.sweep.vehicle_runs`) on a grid-only spec, without the Parquet
+store: ``railslip sweep`` runs the same spec with Monte-Carlo axes, resume and
+Dask (docs/sweeps.md, "Vehicle sweeps").
 
 A path is the configuration's keys with list indices: ``vehicle.axles[2].wheel_radius``,
 ``track.patches[0].start``, ``estimator.deceleration_limit``, ``adhesion.k_a``,
@@ -16,16 +21,14 @@ them (``adhesion``, ``controller``, ``events``, ``rail.levels``) are copied from
 the resolved preset first, so a path can change one value of them.
 """
 import copy
-import itertools
 import re
 
 from ..config import ConfigError, read_toml
-from ..serialize import scenario_to_config
-from .config import vehicle_from_dict
-from .layouts import AXLE_METRICS, VMETRICS
-from .simulation import run_vehicle_batch
+from ..layouts import STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from .layouts import VMETRICS
 
 _PART = re.compile(r"^(\w+)(?:\[(\d+)\])?$")
+_CODES = {"ok": STATUS_OK, "nonfinite": STATUS_NONFINITE, "timeout": STATUS_TIMEOUT}
 
 
 def _tokens(path):
@@ -38,26 +41,6 @@ def _tokens(path):
         if m.group(2) is not None:
             out.append(int(m.group(2)))
     return out
-
-
-def _set(data, tokens, value, path):
-    node = data
-    for i, key in enumerate(tokens[:-1]):
-        nxt = tokens[i + 1]
-        if isinstance(key, int):
-            if not isinstance(node, list) or key >= len(node):
-                raise ConfigError(f"axis {path}: index {key} out of range (the base has "
-                                  f"{len(node) if isinstance(node, list) else 0})")
-            node = node[key]
-            continue
-        if key not in node or node[key] is None:
-            node[key] = [] if isinstance(nxt, int) else {}
-        node = node[key]
-    last = tokens[-1]
-    if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise ConfigError(f"axis {path}: index {last} out of range")
-    node[last] = value
 
 
 def vehicle_grid(base, axes, parallel=True):
@@ -75,44 +58,39 @@ def vehicle_grid(base, axes, parallel=True):
     Returns
     -------
     pandas.DataFrame
+        One row per run (the last axis varying fastest): the axis values, the
+        vehicle's metrics (``status`` as its code, 0 = stopped) and
+        ``axle<N>_<metric>``.
     """
-    import pandas as pd
+    from ..sweep.execute import execute_chunk, prepare_chunk
+    from ..sweep.spec import KINDS, SpecError, SweepPlan
+    from .config import is_vehicle_config
 
     data = read_toml(path=base) if isinstance(base, str) else copy.deepcopy(dict(base))
-    resolved = scenario_to_config(vehicle_from_dict(data, "base").base)
     names = list(axes)
+    if not names:
+        raise ConfigError("axes: no runs (give at least one axis)")
     for name in names:
-        head = _tokens(name)
-        section = head[0]
-        if section in ("adhesion", "controller", "events") and section not in data:
-            data[section] = copy.deepcopy(resolved[section])
-        if section == "rail" and len(head) > 1 and head[1] == "levels" and \
-                "levels" not in data.get("rail", {}):
-            data.setdefault("rail", {})["levels"] = dict(resolved["rail"]["levels"])
-    scenarios, rows = [], []
-    for values in itertools.product(*(list(axes[n]) for n in names)):
-        run = copy.deepcopy(data)
-        for name, value in zip(names, values):
-            _set(run, _tokens(name), value, name)
-        label = ", ".join(f"{n}={v!r}" for n, v in zip(names, values))
-        try:
-            scenarios.append(vehicle_from_dict(run, f"run {len(rows)} ({label})"))
-        except ConfigError:
-            raise
-        rows.append(dict(zip(names, values)))
-    if not scenarios:
-        raise ConfigError("axes: no runs (an axis has no values)")
-    counts = {s.vehicle.axle_count for s in scenarios}
-    if len(counts) > 1:
-        raise ConfigError(f"axes: every run needs the same axle count, got {sorted(counts)}")
-    metrics, axle_metrics = run_vehicle_batch(scenarios, parallel=parallel)
-    for r, row in enumerate(rows):
-        for q, name in enumerate(VMETRICS):
-            row[name] = metrics[r, q]
-        for i in range(axle_metrics.shape[1]):
-            for q, name in enumerate(AXLE_METRICS):
-                row[f"axle{i + 1}_{name}"] = axle_metrics[r, i, q]
-    return pd.DataFrame(rows)
+        _tokens(name)
+        if not list(axes[name]):
+            raise ConfigError(f"axes: no runs (axis {name!r} has no values)")
+    if not is_vehicle_config(data):
+        raise ConfigError("base: not a vehicle configuration (give [vehicle] axle_count or "
+                          "[[vehicle.axles]], [track] or [estimator]; docs/vehicle.md)")
+    raw = {"base": data, "grid": [{"parameter": n, "values": list(axes[n])} for n in names]}
+    try:
+        plan = SweepPlan(raw, "axes", KINDS)
+        prepared = prepare_chunk(plan, range(plan.total))
+    except SpecError as exc:
+        raise ConfigError(str(exc).removeprefix("axes: ")) from None
+    for run, error in zip(prepared.runs, prepared.errors):
+        if error is not None:  # a combination of values that cannot be built
+            label = ", ".join(f"{n}={run.values[n]!r}" for n in names)
+            raise ConfigError(f"run {run.index} ({label}): {error.split(': ', 1)[1]}")
+    df = execute_chunk(plan, prepared, parallel=parallel)
+    df["status"] = df["status"].map(_CODES).astype(float)
+    per_axle = [m for m in plan.metric_columns if m.startswith("axle")]
+    return df[names + list(VMETRICS.names) + per_axle].reset_index(drop=True)
 
 
 def load_grid_spec(path):
