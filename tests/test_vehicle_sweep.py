@@ -123,7 +123,8 @@ def test_cli_vehicle_grid_and_monte_carlo_equal_single_runs(tmp_path):
     for _, row in df.iterrows():
         _assert_row_equals(row, _single(SPEC, row, axes))
     # the axes act: the worn wheel and the estimator change the results
-    assert df.groupby("vehicle.axles[2].wheel_radius")["axle3_peak_slip_ratio"].mean().nunique() == 2
+    worn = df.groupby("vehicle.axles[2].wheel_radius")["axle3_peak_slip_ratio"].mean()
+    assert worn.nunique() == 2
     assert df.groupby("estimator.kind")["estimator_max_error_m_s"].mean()["ideal"] == 0.0
     summary = pd.read_csv(tmp_path / "o" / "v.summary.csv")
     assert summary["group"].nunique() == 4

@@ -54,7 +54,8 @@ def estimate(plan, threads, todo=None):
     rate = (AXLE_STEPS_PER_S_PER_THREAD / plan.max_axles if plan.kind == "vehicle"
             else STEPS_PER_S_PER_THREAD)
     seconds = todo * steps / (rate * max(1, threads))
-    columns = 4 + len(plan.axes) + 2 + len(plan.metric_columns)  # run, group, sample, seed; status, error
+    # run, group, sample, seed; the axes; status, error; the metrics
+    columns = 4 + len(plan.axes) + 2 + len(plan.metric_columns)
     row = BYTES_PER_VALUE * columns
     return Budget(plan.total, todo, steps, seconds, plan.total * row,
                   plan.total * row * MERGE_FACTOR, rate)

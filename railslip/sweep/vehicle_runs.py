@@ -198,5 +198,5 @@ def run_vehicle_chunk(plan, prepared, parallel=True, threads=None):
 
 
 __all__ = ["AGGREGATES", "PreparedVehicleChunk", "VEHICLE_SUMMARY_METRICS", "axle_count",
-           "build_scenario", "is_vehicle", "is_axle_path", "pad_axles", "quarter_of", "run_kind", "run_vehicle_chunk",
-           "vehicle_metric_columns"]
+           "build_scenario", "is_axle_path", "is_vehicle", "pad_axles", "quarter_of", "run_kind",
+           "run_vehicle_chunk", "vehicle_metric_columns"]
