@@ -173,6 +173,7 @@ def test_all_axle_slide_drifts_the_conventional_estimate():
     ("paper-vehicle", dict(controller="pi", design_model="beam", estimator="ideal")),
     ("paper-vehicle", dict(controller="pi", design_model="bristle")),
     ("paper-vehicle", dict(controller="asmc", design_model="bristle", estimator="ideal")),
+    ("paper-vehicle", dict(controller="asmc", design_model="beam", estimator="fastest_axle")),
     ("all-axle-slide", dict(estimator="fastest_axle")),
     ("all-axle-slide", dict(estimator="accelerometer")),
     ("conditioned-patch", dict()),
