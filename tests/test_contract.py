@@ -317,3 +317,19 @@ def test_plugin_components_run_on_dask_workers(tmp_path, plugin):
     cols = ["run", "braking_distance_m", "braking_time_s", "slip_mae", "status"]
     pd.testing.assert_frame_equal(local[cols].reset_index(drop=True),
                                   remote[cols].sort_values("run").reset_index(drop=True))
+
+
+def test_plugins_from_the_environment(tmp_path):
+    """RAILSLIP_PLUGINS names the plugin files for every command, like --plugin."""
+    cfg = tmp_path / "case.toml"
+    cfg.write_text('preset = "paper-section7"\nname = "b"\n[run]\nmax_time = 20.0\n'
+                   '[adhesion]\nmodel = "burckhardt"\n[controller]\ntype = "feedforward"\n'
+                   'design_model = "burckhardt"\n')
+    env = {**os.environ, "RAILSLIP_PLUGINS": PLUGIN}
+    res = subprocess.run([sys.executable, "-m", "railslip.cli", "simulate", str(cfg), "--out",
+                          str(tmp_path / "o"), "--no-plots"], capture_output=True, text=True,
+                         cwd=tmp_path, env=env, timeout=600)
+    assert res.returncode in (0, 1), res.stderr  # 1: max_time reached, still a run
+    metrics = pd.read_csv(tmp_path / "o" / "metrics.csv")
+    assert metrics["end_time_s"].iloc[0] > 0
+    assert "samples" in pd.read_csv(tmp_path / "o" / "timeseries.csv").columns
