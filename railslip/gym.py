@@ -108,11 +108,11 @@ class _ScenarioSource:
     An episode picks a grid point uniformly and draws the Monte-Carlo axes.
     """
 
-    def __init__(self, config, randomize):
+    def __init__(self, config, randomize, kinds=("quarter",)):
         from .sweep.spec import SpecError, SweepPlan
 
         self.fixed = None
-        if isinstance(config, Scenario):
+        if isinstance(config, Scenario) or type(config).__name__ == "VehicleScenario":
             if randomize:
                 raise ValueError("randomize: needs a configuration (dict or TOML), not a "
                                  "Scenario object")
@@ -134,7 +134,7 @@ class _ScenarioSource:
                "grid": randomize.get("grid", []),
                "monte_carlo": randomize.get("monte_carlo", [])}
         try:
-            self.plan = SweepPlan(raw, "randomize")
+            self.plan = SweepPlan(raw, "randomize", kinds=kinds)
         except (SpecError, ConfigError) as exc:
             raise ValueError(str(exc)) from None
         self.per_run_seed = raw["noise_seed"] == "per-run"

@@ -189,3 +189,34 @@ def test_example_script_runs_the_vehicle(capsys):
     distances = [float(r[-5]) for r in rows]
     assert returns[0] < min(returns[1:])  # the random policy locks every axle at once
     assert all(20 < d < 400 for d in distances)
+
+
+VEHICLE_CONFIG = {"preset": "paper-section7", "name": "vwsp", "run": {"max_time": 5.0},
+                  "vehicle": {"axle_count": 4}, "estimator": {"kind": "fastest_axle"}}
+RANDOMIZE = {"monte_carlo": [
+    {"parameter": "vehicle.mass", "distribution": "uniform", "low": 3000.0, "high": 4000.0},
+    {"parameter": "vehicle.axles[1].wheel_radius", "distribution": "uniform", "low": 0.42,
+     "high": 0.43}]}
+
+
+def test_randomized_vehicle_episodes_are_seeded_and_pass_check_env():
+    from gymnasium.utils.env_checker import check_env
+
+    env = rg.VehicleWSPEnv(config=VEHICLE_CONFIG, randomize=RANDOMIZE)
+    env.reset(seed=3)
+    first = env.scenario
+    env.reset(seed=3)
+    assert env.scenario == first  # the same seed, the same draw
+    env.reset(seed=4)
+    assert env.scenario.vehicle.mass != first.vehicle.mass
+    assert 3000.0 <= first.vehicle.mass <= 4000.0
+    assert 0.42 <= first.vehicle.axles[1].wheel_radius <= 0.43
+    check_env(rg.VehicleWSPEnv(config=VEHICLE_CONFIG, randomize=RANDOMIZE), skip_render_check=True)
+
+
+def test_randomize_refuses_what_cannot_vary():
+    with pytest.raises(ValueError, match="needs config"):
+        rg.VehicleWSPEnv(randomize=RANDOMIZE)
+    with pytest.raises(ValueError, match="axle_count cannot vary"):
+        rg.VehicleWSPEnv(config=VEHICLE_CONFIG, randomize={"grid": [
+            {"parameter": "vehicle.axle_count", "values": [2, 4]}]})

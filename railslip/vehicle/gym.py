@@ -63,6 +63,14 @@ class VehicleWSPEnv(gymnasium.Env):
         Reward weights (below).
     dtype : numpy float type
         Of observations and actions (float32; float64 for exact replay).
+    config : dict or str, optional
+        A vehicle configuration (what ``railslip simulate`` runs as a vehicle, as a
+        dict or a TOML path) instead of ``scenario``; with ``randomize`` its keys
+        are drawn per episode.
+    randomize : dict, optional
+        The sweep spec language's ``grid`` and ``monte_carlo`` lists over ``config``'s
+        keys (docs/sweeps.md, "Vehicle sweeps"), and optionally ``noise_seed``;
+        ``reset(seed=...)`` seeds the draws. ``vehicle.axle_count`` cannot vary.
 
     Notes
     -----
@@ -84,11 +92,33 @@ class VehicleWSPEnv(gymnasium.Env):
 
     def __init__(self, scenario="paper-vehicle", scenario_options=None, control_interval=0.01,
                  noise_seed="per-run", decel_weight=1.0, slip_weight=1.0, lock_penalty=10.0,
-                 dtype=np.float32, render_mode=None):
+                 dtype=np.float32, render_mode=None, config=None, randomize=None):
         from .presets import get_vehicle_scenario
 
         if render_mode is not None:
             raise ValueError(f"render_mode: none is supported, got {render_mode!r}")
+        self._source = None
+        if config is not None or randomize is not None:
+            # a vehicle configuration (dict or TOML path) and sweep axes drawn per episode
+            from ..gym import _ScenarioSource
+
+            if config is None:
+                raise ValueError("randomize: needs config, a vehicle configuration (dict or "
+                                 "TOML path) whose keys the axes name")
+            if scenario_options:
+                raise ValueError("scenario_options: not with config")
+            if randomize is not None and "noise_seed" not in dict(randomize):
+                randomize = {**dict(randomize), "noise_seed": noise_seed}
+            self._source = _ScenarioSource(config, randomize or {"noise_seed": noise_seed},
+                                           kinds=("vehicle",))
+            if self._source.plan.kind != "vehicle":
+                raise ValueError("config: not a vehicle configuration (give [vehicle] "
+                                 "axle_count or [[vehicle.axles]], [track] or [estimator])")
+            for axis in self._source.plan.axes:
+                if axis == "vehicle.axle_count":
+                    raise ValueError("randomize: vehicle.axle_count cannot vary: it sets the "
+                                     "spaces' shapes")
+            scenario = self._source.example
         if isinstance(scenario, VehicleScenario):
             if scenario_options:
                 raise ValueError("scenario_options: only with a scenario name, not a "
@@ -129,7 +159,9 @@ class VehicleWSPEnv(gymnasium.Env):
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         sc = self.base_scenario
-        if self.noise_seed == "per-run":
+        if self._source is not None:  # drawn from the configuration and its axes
+            sc = self._source.draw(self.np_random)
+        elif self.noise_seed == "per-run":
             sc = sc.replace(seed=int(self.np_random.integers(2 ** 63 - 1)))
         self.scenario = sc
         self.stepper = VehicleStepper(sc)
