@@ -34,9 +34,14 @@ written in a user's own file.
 """
 import hashlib
 import inspect
+import os
 import sys
+import threading
 
-from .layouts import ADHESION_STATE_SLOTS, CONTROLLER_STATE_SLOTS, Layout
+from .layouts import ADHESION_STATE_SLOTS, CHANNELS, CONTROLLER_STATE_SLOTS, Layout
+
+LOCK = threading.RLock()
+"""Held while a registry changes and while the dispatch reads the registries."""
 
 ADHESION_STEP_ARGS = ("p", "z", "slip_velocity", "wheel_linear_speed", "speed", "normal_force",
                       "rail_level", "dt")
@@ -68,9 +73,13 @@ class ComponentError(ValueError):
     """A component declaration that breaks the contract."""
 
 
-def _code_digest(func):
-    """Hash of what a compiled step's machine code depends on: its module's source."""
+def _code_digest(func, seen=None):
+    """Hash of what a compiled step's machine code depends on: its module's source and,
+    recursively, that of the other kernels it calls (helpers in other files inline into
+    the engine too). Without a source (a notebook cell), the function object's identity
+    stands in, so a redefinition never reuses the old machine code."""
     py = getattr(func, "py_func", func)
+    seen = set() if seen is None else seen
     digest = hashlib.sha1()
     digest.update(f"{py.__module__}.{py.__qualname__}".encode())
     module = sys.modules.get(py.__module__)
@@ -79,7 +88,28 @@ def _code_digest(func):
     except (OSError, TypeError):
         digest.update(py.__code__.co_code)
         digest.update(repr(py.__code__.co_consts).encode())
+        digest.update(f"id:{id(py)}".encode())
+    for name in py.__code__.co_names:  # kernels it calls, defined elsewhere
+        callee = py.__globals__.get(name)
+        inner = getattr(callee, "py_func", None)
+        if inner is not None and inner.__module__ != py.__module__ and id(inner) not in seen:
+            seen.add(id(inner))
+            if not inner.__module__.startswith("railslip."):  # the package: source_digest
+                digest.update(_code_digest(callee, seen).encode())
     return digest.hexdigest()
+
+
+def _same_definition(a, b):
+    """Whether two classes are the same definition loaded twice (same file, same name):
+    a plugin imported and also loaded by path, or reloaded after an edit."""
+    if a.__qualname__ != b.__qualname__:
+        return False
+
+    def origin(cls):  # the file its compiled step was written in
+        py = getattr(getattr(cls, "step", None), "py_func", None)
+        return None if py is None else os.path.realpath(py.__code__.co_filename)
+
+    return origin(a) is not None and origin(a) == origin(b)
 
 
 class Registry:
@@ -139,11 +169,13 @@ class Registry:
             raise ComponentError(f"{where}: the name must be an identifier-like string")
         if isinstance(kind, bool) or not isinstance(kind, int) or kind < 0:
             raise ComponentError(f"{where}: kind must be an integer >= 0, got {kind!r}")
-        if name in self.by_name and self.by_name[name] is not cls:
+        if name in self.by_name and self.by_name[name] is not cls \
+                and not _same_definition(self.by_name[name], cls):
             other = self.by_name[name]
             raise ComponentError(f"{where}: the name {name!r} is taken by "
                                  f"{other.__module__}.{other.__qualname__}")
-        if kind in self.by_kind and self.by_kind[kind] is not cls:
+        if kind in self.by_kind and self.by_kind[kind] is not cls \
+                and not _same_definition(self.by_kind[kind], cls):
             other = self.by_kind[kind]
             raise ComponentError(f"{where}: kind {kind} is taken by {self.what} "
                                  f"{other.name!r}; free kinds start at "
@@ -167,23 +199,29 @@ class Registry:
                                  f"speed, normal_force, rail_level) -> (mu, dz/dt)")
         params = Layout(cls.parameter_names, f"{where} parameters")
         states = Layout(cls.state_names, f"{where} states")
+        taken = [n for n in states if n in CHANNELS or n in ("speed_kmh", "wheel_speed_kmh")]
+        if taken:
+            raise ComponentError(f"{where}: state name {taken[0]!r} is a common channel's; "
+                                 f"choose another (common channels: {list(CHANNELS)})")
         if states.size > self.state_slots:
             raise ComponentError(f"{where}: at most {self.state_slots} state slots, declares "
                                  f"{states.size}")
-        cls.name = name
-        cls.kind = kind
-        cls.parameter_layout = params
-        cls.state_layout = states
-        self.by_name[name] = cls
-        self.by_kind[kind] = cls
-        self.version += 1
+        with LOCK:
+            cls.name = name
+            cls.kind = kind
+            cls.parameter_layout = params
+            cls.state_layout = states
+            self.by_name[name] = cls
+            self.by_kind[kind] = cls
+            self.version += 1
         return cls
 
     def unregister(self, name):
         """Remove the component registered as ``name`` (for tests and interactive use)."""
-        cls = self.by_name.pop(name)
-        del self.by_kind[cls.kind]
-        self.version += 1
+        with LOCK:
+            cls = self.by_name.pop(name)
+            del self.by_kind[cls.kind]
+            self.version += 1
         return cls
 
     def digest(self):
@@ -220,3 +258,48 @@ def registry_digest():
         _REGISTRY_DIGEST[:] = [versions, hashlib.sha1(
             (ADHESION_MODELS.digest() + CONTROLLERS.digest()).encode()).hexdigest()]
     return _REGISTRY_DIGEST[1]
+
+
+def check_kernels(cls):
+    """Compile ``cls``'s kernels for the contract's argument types and check what they
+    return (a 4-tuple from an adhesion ``step``, a 3-tuple from a controller ``step``,
+    one number from ``steady``, ``limit``; ``(mu, dz/dt)`` from ``derivative``).
+
+    Registration only checks the argument count, since compiling at import would slow
+    every start; :func:`railslip.plugins.load_plugin` runs this on a plugin's
+    components, so a wrong kernel is refused with its name before it reaches the
+    engine. Raises :class:`ComponentError`.
+    """
+    from numba import types
+
+    arr, f = types.float64[::1], types.float64
+    if issubclass(cls, _adhesion_base()):
+        spec = {"step": ((arr,) + (f,) * 7, 4), "steady": ((arr,) + (f,) * 5, 1),
+                "limit": ((arr, f, f), 1)}
+        if getattr(cls, "derivative", None) is not None:
+            spec["derivative"] = ((arr,) + (f,) * 6, 2)
+        what = "adhesion model"
+    else:
+        spec = {"step": ((arr, arr) + (f,) * 9, 3)}
+        what = "controller"
+    for attr, (args, n_out) in spec.items():
+        disp = getattr(cls, attr)
+        where = f"{what} {cls.name!r} ({cls.__module__}.{cls.__qualname__}): {attr!r}"
+        try:
+            disp.compile(args)
+        except Exception as exc:  # numba's typing error, summarised
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ComponentError(f"{where} does not compile for the contract's arguments "
+                                 f"(float64 arrays and numbers): {first}") from None
+        ret = disp.overloads[args].signature.return_type
+        ok = (isinstance(ret, types.BaseTuple) and len(ret) == n_out
+              and all(isinstance(t, (types.Float, types.Integer)) for t in ret)) if n_out > 1 \
+            else isinstance(ret, (types.Float, types.Integer))
+        if not ok:
+            raise ComponentError(f"{where} must return {n_out} number(s), it returns {ret}")
+
+
+def _adhesion_base():
+    from .adhesion.base import AdhesionModel
+
+    return AdhesionModel

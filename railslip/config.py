@@ -379,8 +379,11 @@ def _controller(section, base=None):
         allowed = set(preset)
     else:
         if design is None:
-            raise ConfigError("controller.design_model: required (a model name or table)")
-        data["design_model"] = _model(design, "controller.design_model")
+            if CONTROLLERS[kind].uses_design_model:
+                raise ConfigError("controller.design_model: required (a model name or table)")
+            data.pop("design_model", None)
+        else:
+            data["design_model"] = _model(design, "controller.design_model")
         if reference is not None:
             data["reference_slip"] = reference
         preset = {}

@@ -21,14 +21,13 @@ import importlib.util
 import os
 import sys
 import tempfile
-import threading
 
 from . import engine as _engine_module
 from ._numba import source_digest
 from .components import ADHESION_LIMIT_ARGS, ADHESION_MODELS, ADHESION_STEADY_ARGS, \
-    ADHESION_STEP_ARGS, CONTROLLER_STEP_ARGS, CONTROLLERS, registry_digest
+    ADHESION_STEP_ARGS, CONTROLLER_STEP_ARGS, CONTROLLERS, LOCK, registry_digest
 
-_LOCK = threading.RLock()
+_LOCK = LOCK  # one lock with the registries: the key and the registries read together
 _COMPILED = {}
 
 
@@ -140,6 +139,7 @@ def compiled(template=None):
     if module is not None:
         return module
     with _LOCK:
+        key = (template.__name__, registry_digest())
         module = _COMPILED.get(key)
         if module is not None:
             return module

@@ -64,10 +64,47 @@ def load_plugin(spec):
         raise
     except Exception as exc:  # the user's code: report, never a traceback at the CLI
         raise PluginError(f"plugin {spec}: {type(exc).__name__}: {exc}") from exc
+    _check_plugin_kernels(module, spec)
     key = os.path.realpath(spec) if is_file else spec
     if key not in LOADED:
         LOADED.append(key)
     return module
+
+
+def plugin_files():
+    """Every plugin a worker must load to know this process's components: those loaded
+    here, and the files of registered components defined outside railslip (a plugin
+    imported with a plain ``import``)."""
+    import inspect
+
+    from .components import ADHESION_MODELS, CONTROLLERS
+
+    out = list(LOADED)
+    for registry in (ADHESION_MODELS, CONTROLLERS):
+        for cls in registry.classes():
+            if cls.__module__.split(".")[0] == "railslip":
+                continue
+            try:
+                path = os.path.realpath(inspect.getsourcefile(cls))
+            except TypeError:
+                continue  # defined interactively: no file a worker could load
+            if path not in out:
+                out.append(path)
+    return tuple(out)
+
+
+def _check_plugin_kernels(module, spec):
+    """Compile-check the kernels of the components this plugin registered."""
+    from .components import ADHESION_MODELS, CONTROLLERS, ComponentError, check_kernels
+
+    for registry in (ADHESION_MODELS, CONTROLLERS):
+        for cls in registry.classes():
+            if cls.__module__ == module.__name__:
+                try:
+                    check_kernels(cls)
+                except ComponentError as exc:
+                    registry.unregister(cls.name)
+                    raise PluginError(f"plugin {spec}: {exc}") from None
 
 
 def load_plugins(specs=(), env=True):
@@ -78,4 +115,4 @@ def load_plugins(specs=(), env=True):
     return [load_plugin(s) for s in specs]
 
 
-__all__ = ["LOADED", "PluginError", "load_plugin", "load_plugins"]
+__all__ = ["LOADED", "PluginError", "load_plugin", "load_plugins", "plugin_files"]

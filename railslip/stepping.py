@@ -531,8 +531,11 @@ class ControllerStepper:
     """
 
     def __init__(self, scenario, dt=None):
+        from railslip.simulation import check_components
+
         sc = scenario
         ctrl = sc.controller
+        check_components(sc)  # refuses an unregistered controller or design model
         self.scenario = sc
         self.kind = ctrl.kind
         self.p = ctrl.parameters(sc.vehicle, sc.initial_normal_force)

@@ -333,3 +333,102 @@ def test_plugins_from_the_environment(tmp_path):
     metrics = pd.read_csv(tmp_path / "o" / "metrics.csv")
     assert metrics["end_time_s"].iloc[0] > 0
     assert "samples" in pd.read_csv(tmp_path / "o" / "timeseries.csv").columns
+
+
+BAD_PLUGIN = '''
+from dataclasses import dataclass
+import railslip
+from railslip import kernel
+
+@kernel
+def bad_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
+    return z, 0.1, 0.0            # three values: the contract asks for four
+
+@kernel
+def bad_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level):
+    return 0.1
+
+@kernel
+def bad_limit(p, abs_slip_velocity, rail_level):
+    return 0.1
+
+@railslip.register_adhesion_model("toy_bad_return")
+@dataclass(frozen=True)
+class Bad(railslip.AdhesionModel):
+    parameter_names = ()
+    step = bad_step
+    steady = bad_steady
+    limit = bad_limit
+'''
+
+
+def test_plugin_kernel_with_the_wrong_return_is_refused_by_name(tmp_path):
+    path = tmp_path / "bad.py"
+    path.write_text(BAD_PLUGIN)
+    cfg = tmp_path / "ok.toml"
+    cfg.write_text('preset = "paper-section7"\n')
+    res = _cli("--plugin", str(path), "simulate", str(cfg), "--out", str(tmp_path / "o"),
+               cwd=tmp_path)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "'toy_bad_return'" in res.stderr and "must return 4 number(s)" in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_state_names_may_not_take_a_common_channel():
+    with pytest.raises(ComponentError, match="state name 'slip_ratio' is a common channel"):
+        register_model("toy_channel_clash")(_toy_model_class(state_names=("slip_ratio",)))
+    assert "toy_channel_clash" not in ADHESION_MODELS
+
+
+def test_a_controller_without_a_design_model_round_trips():
+    from railslip.rig import RigSetup
+
+    sc = RigSetup(initial_speed_kmh=60.0).scenario()
+    assert sc.controller.design_model is None
+    assert scenario_from_config(scenario_to_config(sc)) == sc
+
+
+def test_a_plugin_loaded_twice_is_one_definition(tmp_path, plugin):
+    """Imported and loaded by path (or reloaded after a failed load): the same classes
+    replace themselves instead of clashing, and the sweep sends the file to workers."""
+    import importlib.util
+
+    from railslip.plugins import plugin_files
+
+    spec = importlib.util.spec_from_file_location("my_components_again", PLUGIN)
+    again = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(again)  # re-registers burckhardt and feedforward
+        assert ADHESION_MODELS.get("burckhardt") is again.BurckhardtModel
+        assert os.path.realpath(PLUGIN) in plugin_files()
+    finally:
+        ADHESION_MODELS.add(plugin.BurckhardtModel, "burckhardt",
+                            plugin.BurckhardtModel.kind)
+        CONTROLLERS.add(plugin.FeedforwardController, "feedforward",
+                        plugin.FeedforwardController.kind)
+
+
+def test_code_digest_sees_helpers_and_redefinitions(tmp_path, monkeypatch):
+    """The compiled engine is named after what the steps compile from: a helper kernel
+    in another file is part of the digest, and a step without a source file (a notebook
+    cell) is identified by its object, so an edit never reuses old machine code."""
+    from railslip.components import _code_digest
+
+    helper = tmp_path / "toy_helper_mod.py"
+    helper.write_text("from railslip import kernel\n@kernel\ndef h(x):\n    return 2.0 * x\n")
+    user = tmp_path / "toy_user_mod.py"
+    user.write_text("from railslip import kernel\nfrom toy_helper_mod import h\n"
+                    "@kernel\ndef step(x):\n    return h(x)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import importlib
+
+    import toy_user_mod
+    first = _code_digest(toy_user_mod.step)
+    helper.write_text("from railslip import kernel\n@kernel\ndef h(x):\n    return 3.0 * x\n")
+    importlib.reload(sys.modules["toy_helper_mod"])
+    assert _code_digest(toy_user_mod.step) != first
+    ns_a, ns_b = {}, {}
+    code = "from numba import njit\n@njit\ndef s(x):\n    return x\n"
+    exec(compile(code, "<cell>", "exec"), ns_a)
+    exec(compile(code, "<cell>", "exec"), ns_b)
+    assert _code_digest(ns_a["s"]) != _code_digest(ns_b["s"])

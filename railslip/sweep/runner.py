@@ -122,10 +122,10 @@ def _local(plan, chunks, workers):
 def _dask(plan, chunks, client):
     from distributed import as_completed
 
-    from ..plugins import LOADED
+    from ..plugins import plugin_files
 
     spec_json = json.dumps(plan.raw, sort_keys=True)
-    plugins = tuple(LOADED)  # the workers load the same component files first
+    plugins = plugin_files()  # the workers load the same component files first
     # a bounded window of chunks in flight (twice the cluster's threads), so the
     # number of futures is flat in the number of runs
     window = max(4, 2 * sum(client.nthreads().values()))
