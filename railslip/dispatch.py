@@ -163,10 +163,5 @@ def compiled(template=None):
         return module
 
 
-def kind_is_registered(registry, kind):
-    """Whether ``kind`` is a registered code of ``registry``."""
-    return kind in registry.by_kind
-
-
 if __name__ == "__main__":  # pragma: no cover - a reader's tool
     print(generate()[0])

@@ -86,9 +86,6 @@ class Layout:
             raise ValueError(f"{self.what}: expected {self.size} slots, got {array.shape[-1]}")
         return {n: array[..., i] for i, n in enumerate(self.names)}
 
-    def constants(self, prefix):
-        """``{PREFIX_NAME: index}``: integer constants for compiled code."""
-        return {f"{prefix}{n.upper()}": i for i, n in enumerate(self.names)}
 
 
 RUN = Layout(("dt", "max_time", "stop_speed", "record_every", "lock_threshold",

@@ -158,9 +158,6 @@ def _observe_checked(path, mapping, options, force):
     return observed
 
 
-def _toml_value(v):
-    return repr(float(v)) if isinstance(v, (float, np.floating, int)) else json.dumps(v)
-
 
 def adhesion_toml(fit, source=""):
     """The ``[adhesion]`` table of a converged fit, as TOML text."""

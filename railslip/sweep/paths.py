@@ -7,7 +7,6 @@ change one value of them.
 """
 import re
 
-from ..config import config_from_dict
 from ..serialize import scenario_to_config
 from .schema import _PATH
 
@@ -69,10 +68,6 @@ def _section_from_scenario(section, sc):
         return config["rail"]["levels"]
     return config[section]
 
-
-def config_to_scenario(data, source="base"):
-    """Build a Scenario from a configuration as a dict (raises :class:`ConfigError`)."""
-    return config_from_dict(data, source)
 
 
 def _present(data, section):

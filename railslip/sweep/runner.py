@@ -69,11 +69,6 @@ def connect(scheduler, timeout="10s"):
                              f"tcp://HOST:8786): {type(exc).__name__}: {exc}") from None
 
 
-def chunks_of(indices, size):
-    """Split sorted run indices into lists of at most ``size``."""
-    indices = sorted(indices)
-    return [indices[i:i + size] for i in range(0, len(indices), size)]
-
 
 def missing_chunks(total, done, size, block=65536):
     """Lists of at most ``size`` run indices in ``range(total)`` not in ``done``, lazily.

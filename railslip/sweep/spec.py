@@ -53,7 +53,7 @@ from .. import __version__, presets  # noqa: F401  (registers the presets)
 from .._numba import source_digest
 from ..components import registry_digest
 from ..config import ConfigError, read_toml
-from ..rules import MAX_DELAY_STEPS, MAX_STEPS
+from ..rules import MAX_DELAY_STEPS, MAX_STEPS, check_run_size
 from ..validation import check_number
 from .distributions import _draw, _extremes
 from .paths import _present, _section_from_scenario, _section_of, _set, parse_path
@@ -331,17 +331,10 @@ class SweepPlan:
 
 
 def _check_size(sc):
-    """Refuse a run whose arrays would not fit (``ValueError`` naming the fields)."""
-    steps = sc.max_time / sc.dt
-    if steps > MAX_STEPS:
-        raise ValueError(f"run.max_time / run.dt: at most {MAX_STEPS:.0e} steps per run, got "
-                         f"{sc.max_time} s / {sc.dt} s = {steps:.3g}")
-    if sc.random_force_std > 0 and sc.max_time / sc.random_force_interval > MAX_STEPS:
-        raise ValueError(f"noise.random_force_interval: at most {MAX_STEPS:.0e} random-force "
-                         f"samples per run, got {sc.max_time} s / {sc.random_force_interval} s")
-    if sc.actuator.dead_time / sc.dt > MAX_DELAY_STEPS:
-        raise ValueError(f"actuator.dead_time: at most {MAX_DELAY_STEPS:.0e} steps of run.dt, "
-                         f"got {sc.actuator.dead_time} s / {sc.dt} s")
+    """Refuse a run whose arrays would not fit (the rule of :func:`railslip.rules.check_run_size`)
+    or whose noise seed a sweep cannot store (``ValueError`` naming the fields)."""
+    check_run_size(sc.max_time, sc.dt, sc.random_force_std, sc.random_force_interval,
+                   sc.actuator.dead_time)
     if sc.seed > MAX_SEED:
         raise ValueError(f"run.seed: a sweep stores seeds up to 2^64 - 1, got {sc.seed}")
 
