@@ -207,6 +207,9 @@ class Registry:
             raise ComponentError(f"{where}: at most {self.state_slots} state slots, declares "
                                  f"{states.size}")
         with LOCK:
+            old = self.by_name.get(name)
+            if old is not None and old is not cls:  # the same definition, loaded again
+                self.by_kind.pop(old.kind, None)
             cls.name = name
             cls.kind = kind
             cls.parameter_layout = params
