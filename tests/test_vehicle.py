@@ -173,7 +173,6 @@ def test_all_axle_slide_drifts_the_conventional_estimate():
     ("paper-vehicle", dict(controller="pi", design_model="beam", estimator="ideal")),
     ("paper-vehicle", dict(controller="pi", design_model="bristle")),
     ("paper-vehicle", dict(controller="asmc", design_model="bristle", estimator="ideal")),
-    ("paper-vehicle", dict(controller="asmc", design_model="beam", estimator="fastest_axle")),
     ("all-axle-slide", dict(estimator="fastest_axle")),
     ("all-axle-slide", dict(estimator="accelerometer")),
     ("conditioned-patch", dict()),
@@ -190,6 +189,24 @@ def test_halving_dt_moves_no_result_by_one_percent(name, options):
     for i in range(4):
         a, b = out[0].axle_metrics[i]["brake_work_J"], out[1].axle_metrics[i]["brake_work_J"]
         assert abs(a - b) < 0.01 * b
+
+
+@pytest.mark.parametrize("design_model", ["beam", "bristle"])
+def test_halving_dt_moves_ensemble_means_by_less_than_one_percent(design_model):
+    """ASMC on the fastest-axle estimate: the axles slide and recover several times and
+    one run's work split is ill-conditioned (an initial-speed change of 1e-4 of itself
+    moves it by over 1 %, benchmarks/vehicle_dt_sensitivity.py), so the dt check is made
+    on the mean over 16 random-force seeds, as docs/vehicle.md explains."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "vehicle_dt_sensitivity.py"
+    spec = importlib.util.spec_from_file_location("vehicle_dt_sensitivity", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    _, mean_change, sem = mod.ensemble_change(design_model, seeds=16)
+    assert np.all(sem < 1.0), sem  # the ensemble resolves a 1 % change
+    assert np.all(np.abs(mean_change) < 1.0), dict(zip(mod.KEYS, mean_change))
 
 
 def test_batch_equals_single_runs():
