@@ -4,6 +4,7 @@ from .asmc import ASMController
 from .base import CONTROLLERS, Controller, get_controller, register
 from .pi import PIController
 from .ramp import RampBrake
+from .asmc_observer import ASMCObserverController  # noqa: E402 (after the fixed kinds)
 
-__all__ = ["ASMController", "CONTROLLERS", "Controller", "PIController", "RampBrake",
-           "get_controller", "register"]
+__all__ = ["ASMController", "ASMCObserverController", "CONTROLLERS", "Controller",
+           "PIController", "RampBrake", "get_controller", "register"]
