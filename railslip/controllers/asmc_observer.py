@@ -152,7 +152,7 @@ class ASMCObserverController(ASMController):
     observer_time_constant: float = 0.05
     brake_time_constant: float = 0.75
     slope_time_constant: float = 0.2
-    search_rate: float = 0.05
+    search_rate: float = 0.02
     creep_rate: float = 0.01
     slip_rate_threshold: float = 0.01
     initial_reference: float = 0.05
