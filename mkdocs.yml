@@ -76,6 +76,7 @@ nav:
   - User guide:
       - Configuration files: configuration.md
       - The braked vehicle: vehicle.md
+      - A reference slip from the observer: observer_reference.md
       - Railway adhesion models: adhesion.md
       - Identification: identification.md
       - Sweeps: sweeps.md

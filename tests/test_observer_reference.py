@@ -97,9 +97,26 @@ def test_never_leaves_its_bounds(low, high):
         assert ref.max() == pytest.approx(high)
 
 
+def test_extremum_seeking_option():
+    """The dithered reference stays in the bounds; its centre climbs from 0.05 towards
+    the peak (within 0.1 of it on average after 10 s on the beam plant; measured 0.064)."""
+    res = simulate(_case("beam", {"a": 0.3}, method="extremum"))
+    assert res.metrics["stopped"] and res.metrics["wheel_lock_events"] == 0
+    t, centre, peak = _reference_and_peak(res)
+    assert centre.min() >= 0.02 - 1e-12 and centre.max() <= 0.35 + 1e-12
+    late = t >= 10.0
+    assert np.abs(centre[late] - peak[late]).mean() <= 0.1
+    # the dither shows in the slip: the slope method's slip varies less
+    slope = simulate(_case("beam", {"a": 0.3}))
+    slope_late = slope.series["time_s"] >= 10.0
+    assert np.std(res.series["slip_ratio"][late]) > np.std(
+        slope.series["slip_ratio"][slope_late])
+
+
 def test_batch_equals_single_runs():
     scenarios = [_case("beam", {"a": 0.3}),
                  _case("lugre", {"a": 0.6, "b": 0.3}, (Event(15.0, rail="b"),)),
+                 _case("beam", {"a": 0.3}, method="extremum"),
                  _base()]  # the oracle ASMC in the same batch
     batch = run_batch(scenarios, record=True)
     for sc, got in zip(scenarios, batch):
@@ -163,6 +180,8 @@ def test_cli_simulate_records_the_online_reference(tmp_path):
     ("reference_min = 0.0", "controller.reference_min"),
     ("brake_time_constant = 0.0", "controller.brake_time_constant"),
     ("dither = 0.1", "controller.dither"),
+    ('method = "newton"', "controller.method"),
+    ("dither_frequency = 0.0", "controller.dither_frequency"),
 ])
 def test_cli_bad_parameters_exit_2_and_write_nothing(tmp_path, line, field):
     text = open(EXAMPLE).read() + "\n"
