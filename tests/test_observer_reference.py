@@ -173,15 +173,40 @@ def test_cli_simulate_records_the_online_reference(tmp_path):
     assert ts["reference_slip"].iloc[-1] > 0.1
 
 
+def test_cli_simulate_vehicle_configuration(tmp_path):
+    """A vehicle configuration with this controller runs each axle's instance."""
+    vehicle = os.path.join(os.path.dirname(EXAMPLE), "vehicle-4axle.toml")
+    text = open(vehicle).read() + '\n[controller]\ntype = "asmc_observer"\n'
+    (tmp_path / "v.toml").write_text(text)
+    res = _cli("simulate", "v.toml", "--out", "out", "--no-plots", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    import pandas as pd
+
+    axles = pd.read_csv(tmp_path / "out" / "axle_metrics.csv")
+    assert len(axles) == 4 and axles["brake_work_J"].gt(0).all()
+
+
+@pytest.mark.parametrize("options, field", [
+    ({"search_rate": -1.0}, "controller.search_rate"),
+    ({"reference_max": 0.01}, "controller.reference_max"),
+    ({"initial_reference": 0.5}, "controller.initial_reference"),
+    ({"reference_min": 0.0}, "controller.reference_min"),
+    ({"brake_time_constant": 0.0}, "controller.brake_time_constant"),
+    ({"slope_time_constant": float("nan")}, "controller.slope_time_constant"),
+    ({"method": "newton"}, "controller.method"),
+    ({"dither_frequency": 0.0}, "controller.dither_frequency"),
+    ({"dither_amplitude": -0.1}, "controller.dither_amplitude"),
+    ({"dither_phase": 4.0}, "controller.dither_phase"),
+])
+def test_bad_parameters_are_refused_by_name(options, field):
+    with pytest.raises(ValueError) as err:
+        ASMCObserverController(**options)
+    assert str(err.value).startswith(field), str(err.value)
+
+
 @pytest.mark.parametrize("line, field", [
     ("search_rate = -1.0", "controller.search_rate"),
-    ("reference_max = 0.01", "controller.reference_max"),
-    ("initial_reference = 0.5", "controller.initial_reference"),
-    ("reference_min = 0.0", "controller.reference_min"),
-    ("brake_time_constant = 0.0", "controller.brake_time_constant"),
     ("dither = 0.1", "controller.dither"),
-    ('method = "newton"', "controller.method"),
-    ("dither_frequency = 0.0", "controller.dither_frequency"),
 ])
 def test_cli_bad_parameters_exit_2_and_write_nothing(tmp_path, line, field):
     text = open(EXAMPLE).read() + "\n"
