@@ -128,6 +128,21 @@ def test_batch_equals_single_runs():
                                        one.series["reference_slip"], rtol=1e-9, atol=1e-12)
 
 
+def test_control_law_reads_no_oracle():
+    """Handing it a design model (so the schedule carries the oracle's reference and
+    rail level) changes nothing in the run but the recorded slip_ratio_ref."""
+    base = railslip.get_scenario("paper-section7", controller="asmc", design_model="bristle")
+    blind = base.replace(controller=ASMCObserverController.from_asmc(base.controller))
+    told = base.replace(controller=ASMCObserverController.from_asmc(
+        base.controller, design_model=base.controller.design_model,
+        reference_slip={"dry": 0.3, "wet": 0.1}))
+    a, b = simulate(blind), simulate(told)
+    assert a.metrics["braking_distance_m"] == b.metrics["braking_distance_m"]
+    np.testing.assert_array_equal(a.series["brake_command_Nm"], b.series["brake_command_Nm"])
+    assert (a.series["slip_ratio_ref"] == 0.0).all()
+    assert set(np.unique(b.series["slip_ratio_ref"])) == {0.1, 0.3}
+
+
 def test_config_round_trip():
     sc = _case("beam", {"a": 0.3}, search_rate=0.03)
     back = scenario_from_config(scenario_to_config(sc))
