@@ -128,6 +128,21 @@ def test_batch_equals_single_runs():
                                        one.series["reference_slip"], rtol=1e-9, atol=1e-12)
 
 
+def test_its_observer_is_the_engines_when_its_brake_model_is_exact():
+    """With an actuator that is exactly its brake model (no dead time, lag 0.75 s),
+    its mu_hat (eqs. 25-29) is the engine's observer output within 1e-4 (measured
+    4.5e-5; mu up to 0.09): only the applied torque's in-step mean differs."""
+    from railslip.actuator import Actuator
+
+    base = _base()
+    sc = base.replace(controller=ASMCObserverController.from_asmc(base.controller),
+                      actuator=Actuator(dead_time=0.0, time_constant=0.75, max_torque=8000.0))
+    s = simulate(sc).series
+    mine = s["adhesion_torque_estimate_Nm"] / (sc.vehicle.wheel_radius * sc.initial_normal_force)
+    late = s["time_s"] > 1.0
+    assert np.abs(mine - s["adhesion_coefficient_estimate"])[late].max() <= 1e-4
+
+
 def test_control_law_reads_no_oracle():
     """Handing it a design model (so the schedule carries the oracle's reference and
     rail level) changes nothing in the run but the recorded slip_ratio_ref."""
