@@ -35,6 +35,10 @@ def test_stepper_driven_by_each_controller_equals_simulate_vehicle(name):
     adhesion force, the mass event and wet rail at 25 s)."""
     vs = get_vehicle_scenario("paper-vehicle", controller="pi", design_model="beam").replace(
         controller=get_controller(name, design_model="beam"), max_time=40.0)
+    if getattr(CONTROLLERS[name], "drives_valves", False):  # needs the engine's WSP channel
+        with pytest.raises(ValueError, match="drives valves"):
+            VehicleStepper(vs)
+        return
     ref = _assert_identical(vs)
     assert ref.metrics["steps"] > 25_000  # past the events at 25 s
 

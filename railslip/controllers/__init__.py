@@ -1,9 +1,10 @@
-"""Wheel-slip controllers behind one interface (PI and adaptive sliding mode), and the
-rig's open-loop brake ramp."""
+"""Wheel-slip controllers behind one interface (PI and adaptive sliding mode), the
+conventional WSP (hold / vent / re-apply), and the rig's open-loop brake ramp."""
 from .asmc import ASMController
 from .base import CONTROLLERS, Controller, get_controller, register
+from .conventional import ConventionalWSP
 from .pi import PIController
 from .ramp import RampBrake
 
-__all__ = ["ASMController", "CONTROLLERS", "Controller", "PIController", "RampBrake",
+__all__ = ["ASMController", "CONTROLLERS", "Controller", "ConventionalWSP", "PIController", "RampBrake",
            "get_controller", "register"]

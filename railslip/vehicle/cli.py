@@ -11,9 +11,11 @@ def vehicle_to_dict(vs):
 
     return {"base": scenario_to_config(vs.base), "reference_slips": vs.base.reference_slips(),
             "vehicle": asdict(vs.vehicle), "axles_resolved": [
-                {k: (asdict(v) if k == "actuator" else v) for k, v in vs.axle_values(i).items()}
+                {k: (asdict(v) if k in ("actuator", "faults") else v)
+                 for k, v in vs.axle_values(i).items()}
                 for i in range(vs.vehicle.axle_count)],
-            "track": asdict(vs.track), "estimator": asdict(vs.estimator), "name": vs.name}
+            "track": asdict(vs.track), "estimator": asdict(vs.estimator), "wsp": asdict(vs.wsp),
+            "name": vs.name}
 
 
 def write_vehicle_outputs(result, out_dir, plots=True):

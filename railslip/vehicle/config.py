@@ -1,5 +1,6 @@
 """TOML configuration of a vehicle run: ``[vehicle]``, ``[[vehicle.axles]]``, ``[track]``,
-``[[track.patches]]``, ``[estimator]`` beside the quarter model's sections.
+``[[track.patches]]``, ``[estimator]``, and the brake actuation's ``[pneumatic]``,
+``[wsp]`` and ``[[faults]]`` (docs/actuation.md) beside the quarter model's sections.
 
 A file is a vehicle configuration when it has ``vehicle.axle_count``,
 ``vehicle.bogies``, ``[[vehicle.axles]]``, ``[quarter]``, ``[track]`` or ``[estimator]``
@@ -21,9 +22,12 @@ from ..config import ConfigError, VehicleSection, _pydantic_message, _Section, \
 from ..actuator import Actuator
 from ..adhesion.curtius_kniffler import SpeedLaw
 from .layouts import ESTIMATOR_KINDS
-from .model import Axle, Estimator, Patch, RailVehicle, Track, VehicleScenario, bogie_offsets
+from ..pneumatic import PneumaticBrake
+from .layouts import ACTUATOR_KINDS, DUMP_FAULTS, SENSOR_FAULTS
+from .model import Axle, AxleFaults, Estimator, Patch, RailVehicle, Track, VehicleScenario, \
+    WSPChannel, bogie_offsets
 
-VEHICLE_KEYS = ("vehicle", "track", "estimator", "quarter")
+VEHICLE_KEYS = ("vehicle", "track", "estimator", "quarter", "pneumatic", "wsp", "faults")
 
 
 class _Named(ConfigError):
@@ -41,9 +45,11 @@ class AxleSection(_Section):
     dead_time: Optional[float] = Field(None, ge=0, le=10)
     time_constant: Optional[float] = Field(None, ge=0, le=100)
     max_torque: Optional[float] = Field(None, gt=0, le=1e6)
+    actuator: Optional[Literal[ACTUATOR_KINDS]] = None
 
 
 class VehicleConfigSection(_Section):
+    actuator: Optional[Literal[ACTUATOR_KINDS]] = None
     axle_count: Optional[int] = Field(None, ge=1, le=32)
     bogies: Optional[int] = Field(None, ge=1, le=16)
     wheelbase: Optional[float] = Field(None, gt=0, le=100, description="[m]")
@@ -87,18 +93,56 @@ class EstimatorSection(_Section):
     accelerometer_noise: Optional[float] = Field(None, ge=0, le=10)
 
 
+class PneumaticSection(_Section):
+    # the ranges are PneumaticBrake's (checked there, with the same messages)
+    max_pressure: Optional[float] = None
+    supply_pressure: Optional[float] = None
+    spring_pressure: Optional[float] = None
+    volume: Optional[float] = None
+    temperature: Optional[float] = None
+    fill_conductance: Optional[float] = None
+    release_conductance: Optional[float] = None
+    dump_conductance: Optional[float] = None
+    critical_ratio: Optional[float] = None
+    piston_area: Optional[float] = None
+    efficiency: Optional[float] = None
+    pad_friction: Optional[float] = None
+    effective_radius: Optional[float] = None
+    friction_faces: Optional[int] = None
+    rigging_ratio: Optional[float] = None
+    deadband: Optional[float] = None
+
+
+class WSPSection(_Section):
+    watchdog_limit: Optional[float] = None
+    lockout_reset: Optional[float] = None
+
+
+class FaultSection(_Section):
+    axle: int = Field(ge=1, le=32, description="1-based axle index")
+    dump_valve: Optional[Literal[DUMP_FAULTS]] = None
+    dump_valve_time: Optional[float] = None
+    speed_sensor: Optional[Literal[SENSOR_FAULTS]] = None
+    speed_sensor_start: Optional[float] = None
+    speed_sensor_end: Optional[float] = None
+
+
 class VehicleConfig(_Section):
     model_config = ConfigDict(extra="allow", strict=True)  # the base sections pass through
     vehicle: VehicleConfigSection = VehicleConfigSection()
     track: TrackSection = TrackSection()
     estimator: EstimatorSection = EstimatorSection()
     quarter: VehicleSection = VehicleSection()
+    pneumatic: PneumaticSection = PneumaticSection()
+    wsp: WSPSection = WSPSection()
+    faults: Optional[List[FaultSection]] = None
 
 
 def is_vehicle_config(data):
     """Whether a parsed TOML dict describes a vehicle (see the module docstring)."""
     veh = data.get("vehicle")
     return ("track" in data or "estimator" in data or "quarter" in data
+            or any(k in data for k in ("pneumatic", "wsp", "faults"))
             or (isinstance(veh, dict) and any(k in veh for k in ("axle_count", "axles",
                                                                   "bogies"))))
 
@@ -154,6 +198,8 @@ def _build(cfg, data, source, record_interval_default):
                               f"{i + 1}")
         over = _set(a.model_dump())
         over.pop("index", None)
+        if "actuator" in over:
+            over["actuator_kind"] = over.pop("actuator")
         act = {k: over.pop(k) for k in ("dead_time", "time_constant", "max_torque")
                if k in over}
         if act:
@@ -162,6 +208,26 @@ def _build(cfg, data, source, record_interval_default):
             except ValueError as exc:
                 raise ConfigError(f"{where}.{str(exc).removeprefix('actuator.')}") from None
         axles[i].update(over)
+    for j, f in enumerate(cfg.faults or []):
+        where = f"faults[{j}]"
+        if f.axle > n:
+            raise ConfigError(f"{where}.axle: must be in [1, {n}] (the axle count), got "
+                              f"{f.axle}")
+        i = f.axle - 1
+        if "faults" in axles[i]:
+            raise ConfigError(f"{where}.axle: axle {f.axle} has faults already; give one "
+                              f"[[faults]] table per axle")
+        values = _set(f.model_dump())
+        values.pop("axle")
+        try:
+            axles[i]["faults"] = AxleFaults(**values)
+        except ValueError as exc:
+            raise ConfigError(f"{where}.{str(exc).removeprefix('faults.')}") from None
+    try:
+        pneumatic = PneumaticBrake(**_set(cfg.pneumatic.model_dump()))
+        wsp = WSPChannel(**_set(cfg.wsp.model_dump()))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     built = []
     for i, a in enumerate(axles):
         try:
@@ -172,7 +238,8 @@ def _build(cfg, data, source, record_interval_default):
         rv = RailVehicle(mass=mass, running_resistance=v.running_resistance
                          if v.running_resistance is not None
                          else n * base.vehicle.running_resistance,
-                         axles=tuple(built), pitch_height=v.pitch_height or 0.0)
+                         axles=tuple(built), pitch_height=v.pitch_height or 0.0,
+                         actuator=v.actuator or "ep", pneumatic=pneumatic)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     track, estimator = Track(), Estimator()
@@ -218,7 +285,7 @@ def _build(cfg, data, source, record_interval_default):
     name = data.get("name") or f"vehicle/{base.name}"
     try:
         return VehicleScenario(base=base, vehicle=rv, track=track, estimator=estimator,
-                               name=name)
+                               name=name, wsp=wsp)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
 

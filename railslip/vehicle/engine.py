@@ -31,6 +31,7 @@ from railslip.adhesion.curtius_kniffler import speed_law_factor
 from railslip.layouts import CONTROLLER_STATE_SLOTS, SCHEDULE, STATUS_NONFINITE, STATUS_OK, \
     STATUS_TIMEOUT
 from railslip.measurement import acceleration_filter
+from railslip.pneumatic import FREE_AIR_DENSITY, cylinder_step, valve_mapping
 from railslip.plant import bounded_random_force, disturbance_torque
 from railslip.slip import slip_ratio
 from railslip.vehicle.layouts import AXLE, AXLE_CHANNELS, AXLE_METRICS, ESTIMATOR, TRACK, \
@@ -40,7 +41,7 @@ from railslip.vehicle.plant import vehicle_plant_step
 # The generated dispatchers; None until compiled (see railslip.dispatch).
 adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
-KERNELS = ("_segment_v", "run_vehicle", "_one_vehicle", "vehicle_batch_serial")
+KERNELS = ("_segment_v", "valve_channel", "run_vehicle", "_one_vehicle", "vehicle_batch_serial")
 """Functions compiled as single-threaded kernels."""
 PARALLEL_KERNELS = ("vehicle_batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
@@ -77,6 +78,31 @@ X_DELAY = AXLE.index("delay_steps")
 X_LAG = AXLE.index("lag_factor")
 X_MEAN = AXLE.index("lag_mean")
 X_TMAX = AXLE.index("max_torque")
+X_ACT_KIND = AXLE.index("actuator_kind")
+X_P_DEMAND = AXLE.index("demand_pressure")
+X_P_SUPPLY = AXLE.index("supply_pressure")
+X_P_SPRING = AXLE.index("spring_pressure")
+X_C_FILL = AXLE.index("fill_conductance")
+X_C_RELEASE = AXLE.index("release_conductance")
+X_C_DUMP = AXLE.index("dump_conductance")
+X_B_CRIT = AXLE.index("critical_ratio")
+X_VOL = AXLE.index("volume_factor")
+X_RHO = AXLE.index("density_factor")
+X_K_T = AXLE.index("torque_gain")
+X_DEADBAND = AXLE.index("deadband")
+X_SLOT_STATE = AXLE.index("slot_wsp_state")
+X_SLOT_HOLD = AXLE.index("slot_hold_valve")
+X_SLOT_DUMP = AXLE.index("slot_dump_valve")
+X_SLOT_FRACTION = AXLE.index("slot_brake_fraction")
+X_WATCHDOG = AXLE.index("watchdog_limit")
+X_LOCK_RESET = AXLE.index("lockout_reset")
+X_SLIDE = AXLE.index("slide_threshold")
+X_SLIDE_RATIO = AXLE.index("slide_ratio")
+X_DUMP_FAULT = AXLE.index("dump_fault")
+X_DUMP_FAULT_T = AXLE.index("dump_fault_time")
+X_SENSOR_FAULT = AXLE.index("sensor_fault")
+X_SENSOR_T0 = AXLE.index("sensor_fault_start")
+X_SENSOR_T1 = AXLE.index("sensor_fault_end")
 E_KIND = ESTIMATOR.index("kind")
 E_DEC = ESTIMATOR.index("deceleration_limit")
 E_ACC = ESTIMATOR.index("acceleration_limit")
@@ -133,6 +159,13 @@ M_ERMS = VMETRICS.index("estimator_rms_error_m_s")
 M_END = VMETRICS.index("end_time_s")
 M_STEPS = VMETRICS.index("steps")
 M_STATUS = VMETRICS.index("status")
+M_AIR = VMETRICS.index("air_vented_kg")
+M_FREE_AIR = VMETRICS.index("free_air_l")
+A_PRESSURE = AXLE_CHANNELS.index("cylinder_pressure_Pa")
+A_HOLD = AXLE_CHANNELS.index("hold_valve")
+A_DUMP = AXLE_CHANNELS.index("dump_valve")
+A_WSP = AXLE_CHANNELS.index("wsp_state")
+A_AIR = AXLE_CHANNELS.index("air_vented_kg")
 Q_PEAK = AXLE_METRICS.index("peak_slip_ratio")
 Q_MAE = AXLE_METRICS.index("slip_mae")
 Q_LOCKS = AXLE_METRICS.index("wheel_lock_events")
@@ -140,6 +173,82 @@ Q_WORK = AXLE_METRICS.index("brake_work_J")
 Q_CONTACT = AXLE_METRICS.index("contact_work_J")
 Q_MU = AXLE_METRICS.index("mean_adhesion_coefficient")
 Q_LEVEL = AXLE_METRICS.index("mean_rail_level")
+Q_AIR = AXLE_METRICS.index("air_vented_kg")
+Q_DUMPS = AXLE_METRICS.index("dump_cycles")
+Q_LONGEST_VENT = AXLE_METRICS.index("longest_vent_s")
+Q_SLIDE_T = AXLE_METRICS.index("slide_time_s")
+Q_RMS = AXLE_METRICS.index("rms_slip_ratio")
+Q_TRIPS = AXLE_METRICS.index("watchdog_trips")
+WSP_LOCKOUT = 3.0  # the wsp_state code of a lockout (layouts.WSP_STATES)
+
+
+def valve_channel(i, k, dt, t, axle_p, ctrl_state, command, pressure, v_meas, w_meas,
+                  lockout, vent_time, clear_time, valves, axle_metrics):
+    """The WSP channel of axle ``i`` at step ``k``: valve drives, faults, watchdog.
+
+    The drives come from a valve-driving controller's state slots, or, on the
+    pneumatic actuator, from the continuous command (:func:`railslip.pneumatic.
+    valve_mapping`); a dump fault overrides the dump drive; the watchdog counts the
+    dump valve's continuous opening and at ``watchdog_limit`` locks the channel out
+    (both drives cut: the relay valve re-applies the demand) until the slip speed has
+    stayed below the slide threshold for ``lockout_reset``. Fills ``valves[i]`` with
+    ``(hold_closed, dump_open, wsp_state)`` and the dump and watchdog metrics.
+    """
+    hold = 0.0
+    dump = 0.0
+    code = 0.0
+    slot_hold = int(axle_p[i, X_SLOT_HOLD])
+    pneumatic = axle_p[i, X_ACT_KIND] > 0.5
+    if slot_hold < 0 and not pneumatic:  # an EP actuator under a continuous command
+        valves[i, 0] = 0.0
+        valves[i, 1] = 0.0
+        valves[i, 2] = 0.0
+        return
+    if slot_hold >= 0:
+        hold = ctrl_state[i, slot_hold]
+        dump = ctrl_state[i, int(axle_p[i, X_SLOT_DUMP])]
+        code = ctrl_state[i, int(axle_p[i, X_SLOT_STATE])]
+    elif pneumatic:
+        hold, dump, code = valve_mapping(command, pressure, axle_p[i, X_P_SPRING],
+                                         axle_p[i, X_K_T], axle_p[i, X_P_DEMAND],
+                                         axle_p[i, X_DEADBAND])
+    fault = axle_p[i, X_DUMP_FAULT]
+    if fault > 0.5 and t >= axle_p[i, X_DUMP_FAULT_T]:
+        dump = 1.0 if fault < 1.5 else 0.0
+    if lockout[i]:
+        # released once the axle has rolled below the slide threshold long enough
+        s = v_meas - w_meas
+        if s < axle_p[i, X_SLIDE] + axle_p[i, X_SLIDE_RATIO] * v_meas:
+            clear_time[i] += dt
+        else:
+            clear_time[i] = 0.0
+        if clear_time[i] >= axle_p[i, X_LOCK_RESET] - 1e-9 * dt:
+            lockout[i] = False
+            vent_time[i] = 0.0
+            if slot_hold >= 0:
+                ctrl_state[i, int(axle_p[i, X_SLOT_STATE])] = 0.0
+    if not lockout[i]:
+        if dump > 0.5:
+            if vent_time[i] == 0.0:
+                axle_metrics[i, Q_DUMPS] += 1.0
+            vent_time[i] += dt
+            if vent_time[i] > axle_metrics[i, Q_LONGEST_VENT]:
+                axle_metrics[i, Q_LONGEST_VENT] = vent_time[i]
+            if vent_time[i] >= axle_p[i, X_WATCHDOG] - 1e-9 * dt:
+                lockout[i] = True
+                clear_time[i] = 0.0
+                axle_metrics[i, Q_TRIPS] += 1.0
+        else:
+            vent_time[i] = 0.0
+    if lockout[i]:  # both drives cut, whatever the controller or a stuck drive says
+        hold = 0.0
+        dump = 0.0
+        code = WSP_LOCKOUT
+        if slot_hold >= 0:
+            ctrl_state[i, int(axle_p[i, X_SLOT_STATE])] = WSP_LOCKOUT
+    valves[i, 0] = hold
+    valves[i, 1] = dump
+    valves[i, 2] = code
 
 
 def _segment_v(schedule, t, current):
@@ -225,6 +334,15 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     contaminated = np.zeros(n, dtype=np.bool_)
     cell_of = np.zeros(n, dtype=np.int64)
     z_eval = np.zeros(n)
+    # the pneumatic cylinders and the WSP channels
+    pressure = np.zeros(n)
+    air = np.zeros(n)
+    fraction = np.zeros(n)
+    held_w = np.zeros(n)
+    lockout = np.zeros(n, dtype=np.bool_)
+    vent_time = np.zeros(n)
+    clear_time = np.zeros(n)
+    valves = np.zeros((n, 3))
     # energy per metre of rail each axle has left on each cell (models conditioned by
     # the track only): axle i sees what axles 0..i-1 left where it is
     n_cells = int(v * t_max / cell) + 2 if conditioning else 0
@@ -290,6 +408,11 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
         v_fast = 0.0
         for i in range(n):
             w_m[i] = w[i] + (wheel_noise[i, k] if wheel_noise.shape[1] > 0 else 0.0)
+            sf = axle_p[i, X_SENSOR_FAULT]
+            if sf > 0.5 and axle_p[i, X_SENSOR_T0] <= t < axle_p[i, X_SENSOR_T1]:
+                w_m[i] = 0.0 if sf < 1.5 else held_w[i]  # dropout: zero or the last reading
+            else:
+                held_w[i] = w_m[i]
             lin = nominal[i] * w_m[i]
             if i == 0 or lin > v_fast:
                 v_fast = lin
@@ -329,12 +452,35 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                     design_normal, ctrl_level, dt)
             else:
                 design_mu = np.nan
+            slot_f = int(axle_p[i, X_SLOT_FRACTION])
+            if slot_f >= 0:  # a valve-driving controller reads the brake it has now
+                ctrl_state[i, slot_f] = fraction[i]
             command[i], s_var[i], _ = controller_step(
                 ctrl_kind, ctrl_p[i], ctrl_state[i], design_mu, dt, v_est, w_m[i], accel,
                 lam_ref, ctrl_level, nominal[i], axle_p[i, X_TMAX])
-            d = int(axle_p[i, X_DELAY])
-            torque[i] = actuator_step(act_buffer[i, :d + 1], k, act_state[i], command[i],
-                                      axle_p[i, X_TMAX], axle_p[i, X_LAG], axle_p[i, X_MEAN])
+            valve_channel(i, k, dt, t, axle_p, ctrl_state, command[i], pressure[i], v_est,
+                          nominal[i] * w_m[i], lockout, vent_time, clear_time, valves,
+                          axle_metrics)
+            if axle_p[i, X_ACT_KIND] > 0.5:  # pneumatic cylinder through its valves
+                p0 = pressure[i]
+                pressure[i], vented = cylinder_step(
+                    p0, valves[i, 0] > 0.5, valves[i, 1] > 0.5, axle_p[i, X_P_DEMAND],
+                    axle_p[i, X_P_SUPPLY], axle_p[i, X_C_FILL], axle_p[i, X_C_RELEASE],
+                    axle_p[i, X_C_DUMP], axle_p[i, X_B_CRIT], axle_p[i, X_VOL],
+                    axle_p[i, X_RHO], dt)
+                air[i] += vented
+                axle_metrics[i, Q_AIR] += vented
+                lift = 0.5 * (p0 + pressure[i]) - axle_p[i, X_P_SPRING]  # eq. P3, mean
+                torque[i] = axle_p[i, X_K_T] * lift if lift > 0.0 else 0.0
+                lift = pressure[i] - axle_p[i, X_P_SPRING]
+                fraction[i] = (axle_p[i, X_K_T] * lift / axle_p[i, X_TMAX] if lift > 0.0
+                               else 0.0)
+            else:
+                d = int(axle_p[i, X_DELAY])
+                torque[i] = actuator_step(act_buffer[i, :d + 1], k, act_state[i], command[i],
+                                          axle_p[i, X_TMAX], axle_p[i, X_LAG],
+                                          axle_p[i, X_MEAN])
+                fraction[i] = torque[i] / axle_p[i, X_TMAX]
             t_dist[i] = disturbance_torque(veh_p[V_TD_RATIO], veh_p[V_TD_DECAY],
                                            veh_p[V_TD_FREQ], t, torque[i])
 
@@ -401,6 +547,11 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                 r_[b + A_POS] = distance - axle_p[i, X_OFFSET]
                 r_[b + A_SLIDING] = s_var[i]
                 r_[b + A_COND] = z_eval[i]
+                r_[b + A_PRESSURE] = pressure[i]
+                r_[b + A_HOLD] = valves[i, 0]
+                r_[b + A_DUMP] = valves[i, 1]
+                r_[b + A_WSP] = valves[i, 2]
+                r_[b + A_AIR] = air[i]
             rows += 1
 
         # 6. energies (whole steps, trapezoidal in the speeds: the discrete balance is
@@ -429,6 +580,9 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
             axle_metrics[i, Q_MAE] += h * abs(lam[i] - lam_ref)
             axle_metrics[i, Q_MU] += h * (f_adh[i] / normal[i] if normal[i] > 0.0 else 0.0)
             axle_metrics[i, Q_LEVEL] += h * level[i]
+            axle_metrics[i, Q_RMS] += h * lam[i] * lam[i]
+            if v - radius[i] * w[i] > axle_p[i, X_SLIDE] + axle_p[i, X_SLIDE_RATIO] * v:
+                axle_metrics[i, Q_SLIDE_T] += h
             if lam[i] > axle_metrics[i, Q_PEAK]:
                 axle_metrics[i, Q_PEAK] = lam[i]
             if not wheel_locked[i] and lam[i] >= lock_threshold:
@@ -473,11 +627,16 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     metrics[M_END] = t_end
     metrics[M_STEPS] = k + 1
     metrics[M_STATUS] = status
+    air_total = 0.0
     for i in range(n):
+        air_total += air[i]
         if t_end > 0.0:
             axle_metrics[i, Q_MAE] /= t_end
             axle_metrics[i, Q_MU] /= t_end
             axle_metrics[i, Q_LEVEL] /= t_end
+            axle_metrics[i, Q_RMS] = np.sqrt(axle_metrics[i, Q_RMS] / t_end)
+    metrics[M_AIR] = air_total
+    metrics[M_FREE_AIR] = air_total / FREE_AIR_DENSITY * 1e3
     return rows
 
 

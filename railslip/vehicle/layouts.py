@@ -25,10 +25,42 @@ c_r [N s^2/m^2] of the whole vehicle, the initial speed and the caliper disturba
 
 AXLE = Layout(("wheel_radius", "nominal_radius", "wheel_inertia", "viscous_friction",
                "static_load", "offset", "pitch_gain", "delay_steps", "lag_factor", "lag_mean",
-               "max_torque"), "axle parameters")
+               "max_torque",
+               # the pneumatic brake cylinder and its WSP valves (railslip.pneumatic)
+               "actuator_kind", "demand_pressure", "supply_pressure", "spring_pressure",
+               "fill_conductance", "release_conductance", "dump_conductance",
+               "critical_ratio", "volume_factor", "density_factor", "torque_gain",
+               "deadband",
+               # where a valve-driving controller keeps its valves (-1: none)
+               "slot_wsp_state", "slot_hold_valve", "slot_dump_valve", "slot_brake_fraction",
+               # the channel's watchdog and the slide threshold of the metrics
+               "watchdog_limit", "lockout_reset", "slide_threshold", "slide_ratio",
+               # faults (codes of FAULT_KINDS)
+               "dump_fault", "dump_fault_time", "sensor_fault", "sensor_fault_start",
+               "sensor_fault_end"), "axle parameters")
 """One row per axle: true and nominal (what the electronics assumes) wheel radius
 [m], inertia [kg m^2], B_0 [N m s], static load [N], distance behind the leading
-axle [m] and its brake actuator (dead time in steps, exact lag factors, limit)."""
+axle [m] and its brake actuator: the EP actuator's dead time in steps, exact lag
+factors and limit; ``actuator_kind`` (a code of :data:`ACTUATOR_KINDS`) and the
+pneumatic cylinder's pressures [Pa gauge], ISO 6358 conductances [m^3/(s Pa)],
+critical ratio, ``R T / V``, ``rho_0 sqrt(T_0/T)``, torque gain [N m/Pa] and the
+continuous command's deadband [Pa]; the state slots of a valve-driving controller
+(``-1`` when it has none); the watchdog's limit and reset time [s]; the slide
+threshold ``slide_threshold + slide_ratio v`` [m/s] of the metrics; the faults."""
+
+ACTUATOR_KINDS = ("ep", "pneumatic")
+"""Actuator names; their index is ``actuator_kind``."""
+
+DUMP_FAULTS = ("none", "stuck_open", "stuck_closed")
+"""Dump valve faults (``dump_fault``): from ``dump_fault_time`` on, the valve's drive is
+stuck energised (open) or the valve is stuck closed."""
+
+SENSOR_FAULTS = ("none", "zero", "hold")
+"""Speed-sensor faults (``sensor_fault``): from ``sensor_fault_start`` to
+``sensor_fault_end`` the axle's wheel-speed reading is 0 or holds its last value."""
+
+WSP_STATES = ("apply", "hold", "vent", "lockout")
+"""Codes of the ``wsp_state`` channel."""
 
 ESTIMATOR = Layout(("kind", "deceleration_limit", "acceleration_limit", "time_constant_up",
                     "time_constant_down", "accelerometer_bias"), "estimator parameters")
@@ -52,20 +84,33 @@ VCHANNELS = Layout(("time_s", "speed_m_s", "speed_estimate_m_s", "speed_estimate
 AXLE_CHANNELS = Layout(("wheel_speed_rad_s", "slip_ratio", "slip_ratio_ref", "brake_torque_Nm",
                         "brake_command_Nm", "adhesion_force_N", "adhesion_coefficient",
                         "normal_force_N", "rail_level", "track_position_m",
-                        "sliding_variable", "conditioning_J_m"), "axle channels")
+                        "sliding_variable", "conditioning_J_m", "cylinder_pressure_Pa",
+                        "hold_valve", "dump_valve", "wsp_state", "air_vented_kg"),
+                       "axle channels")
 """Channels recorded per axle and sample (columns ``VCHANNELS.size + axle *
-AXLE_CHANNELS.size + channel``)."""
+AXLE_CHANNELS.size + channel``). ``cylinder_pressure_Pa`` is gauge (0 on the EP
+actuator); ``hold_valve`` 1 = closed (supply cut), ``dump_valve`` 1 = open (venting),
+as applied (after faults and the watchdog); ``wsp_state`` a code of
+:data:`WSP_STATES`; ``air_vented_kg`` cumulative."""
 
 VMETRICS = Layout(("stopped", "braking_time_s", "braking_distance_m", "brake_work_J",
                    "contact_work_J", "resistance_work_J", "viscous_work_J",
                    "disturbance_work_J", "random_work_J", "initial_kinetic_energy_J",
                    "final_kinetic_energy_J", "mass_change_energy_J", "estimator_max_error_m_s",
-                   "estimator_rms_error_m_s", "end_time_s", "steps", "status"),
+                   "estimator_rms_error_m_s", "end_time_s", "steps", "status",
+                   "air_vented_kg", "free_air_l"),
                   "vehicle metrics")
 """The vehicle's metric vector. ``mass_change_energy_J`` is the kinetic energy a
-mass event adds (``(M_new - M_old) v^2 / 2``, the load taken on at speed)."""
+mass event adds (``(M_new - M_old) v^2 / 2``, the load taken on at speed).
+``air_vented_kg`` is the air every cylinder vented, ``free_air_l`` its volume as free
+air at 1.013 bar and 15 C [L]."""
 
 AXLE_METRICS = Layout(("peak_slip_ratio", "slip_mae", "wheel_lock_events", "brake_work_J",
-                       "contact_work_J", "mean_adhesion_coefficient", "mean_rail_level"),
+                       "contact_work_J", "mean_adhesion_coefficient", "mean_rail_level",
+                       "air_vented_kg", "dump_cycles", "longest_vent_s", "slide_time_s",
+                       "rms_slip_ratio", "watchdog_trips"),
                       "axle metrics")
-"""Per-axle metrics (one row per axle); the means are over the braking time."""
+"""Per-axle metrics (one row per axle); the means are over the braking time.
+``dump_cycles`` counts the dump valve's openings, ``longest_vent_s`` is its longest
+continuous opening, ``slide_time_s`` the time with the slip speed above the slide
+threshold, ``watchdog_trips`` the watchdog's lockouts (docs/actuation.md)."""

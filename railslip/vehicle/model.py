@@ -11,7 +11,11 @@ numerical settings) and adds what a vehicle has:
   wheel-speed sensor);
 * :class:`Track`: the rail condition along the line (:class:`Patch`, steps,
   periodic patches) and the friction-level law of the speed (Curtius-Kniffler);
-* :class:`Estimator`: the reference speed the controllers receive.
+* :class:`Estimator`: the reference speed the controllers receive;
+* the brake actuation (docs/actuation.md): per axle the paper's EP torque actuator
+  (the default) or a :class:`~railslip.pneumatic.PneumaticBrake` cylinder with WSP
+  hold and dump valves, the channel's watchdog (:class:`WSPChannel`) and injected
+  faults (:class:`AxleFaults`).
 
 The mass and load events of the time schedule scale the vehicle's mass and
 every axle's static load by the schedule's ratio to its value at t = 0.
@@ -24,9 +28,76 @@ import numpy as np
 from ..actuator import Actuator
 from ..adhesion.curtius_kniffler import SpeedLaw
 from ..scenario import Scenario
+from ..pneumatic import PneumaticBrake
 from ..units import GRAVITY
 from ..validation import check_number
-from .layouts import ESTIMATOR_KINDS
+from .layouts import ACTUATOR_KINDS, DUMP_FAULTS, ESTIMATOR_KINDS, SENSOR_FAULTS
+
+
+@dataclass(frozen=True)
+class AxleFaults:
+    """Faults injected on one axle's WSP channel (docs/actuation.md, faults).
+
+    Parameters
+    ----------
+    dump_valve : {"none", "stuck_open", "stuck_closed"}
+        From ``dump_valve_time`` on, the dump valve's drive is stuck energised (the
+        valve vents whatever the WSP commands, until the watchdog cuts the channel's
+        drives) or the valve is stuck closed (it never vents). Pneumatic axles only.
+    dump_valve_time : float
+        Start of the dump-valve fault [s].
+    speed_sensor : {"none", "zero", "hold"}
+        From ``speed_sensor_start`` to ``speed_sensor_end`` the axle's wheel-speed
+        reading is 0 (a dropout) or holds the last good reading.
+    speed_sensor_start, speed_sensor_end : float
+        The dropout's interval [s].
+    """
+
+    dump_valve: str = "none"
+    dump_valve_time: float = 0.0
+    speed_sensor: str = "none"
+    speed_sensor_start: float = 0.0
+    speed_sensor_end: float = 0.0
+
+    def __post_init__(self):
+        if self.dump_valve not in DUMP_FAULTS:
+            raise ValueError(f"faults.dump_valve: must be one of {list(DUMP_FAULTS)}, got "
+                             f"{self.dump_valve!r}")
+        if self.speed_sensor not in SENSOR_FAULTS:
+            raise ValueError(f"faults.speed_sensor: must be one of {list(SENSOR_FAULTS)}, got "
+                             f"{self.speed_sensor!r}")
+        check_number("faults.dump_valve_time", self.dump_valve_time, 0.0, 1e5)
+        check_number("faults.speed_sensor_start", self.speed_sensor_start, 0.0, 1e5)
+        check_number("faults.speed_sensor_end", self.speed_sensor_end, self.speed_sensor_start,
+                     1e5)
+
+    @property
+    def active(self):
+        return self.dump_valve != "none" or self.speed_sensor != "none"
+
+
+@dataclass(frozen=True)
+class WSPChannel:
+    """The WSP channel's watchdog (every axle with valves: a pneumatic cylinder, or a
+    valve-driving controller such as ``conventional``).
+
+    Parameters
+    ----------
+    watchdog_limit : float
+        Continuous dump-valve opening that locks the channel out [s] (7 s: the Open
+        Rails implementation's limit, issue 10; EN 15595 / UIC 541-05 ask for such a
+        timer, its value here is not verified against them).
+    lockout_reset : float
+        A locked-out channel is re-armed once the slip speed has stayed below the
+        slide threshold this long [s] (2 s, reconstructed).
+    """
+
+    watchdog_limit: float = 7.0
+    lockout_reset: float = 2.0
+
+    def __post_init__(self):
+        check_number("wsp.watchdog_limit", self.watchdog_limit, 0.0, 1e4, low_open=True)
+        check_number("wsp.lockout_reset", self.lockout_reset, 0.0, 1e4)
 
 
 @dataclass(frozen=True)
@@ -51,7 +122,11 @@ class Axle:
         Static axle load (the contact's normal force) [N]; default an equal
         share of ``mass g``.
     actuator : Actuator, optional
-        The axle's brake actuator; default the scenario's.
+        The axle's EP brake actuator; default the scenario's.
+    actuator_kind : {"ep", "pneumatic"}, optional
+        The axle's brake actuation; default the vehicle's.
+    faults : AxleFaults
+        Faults injected on the axle (default none).
     """
 
     offset: float = 0.0
@@ -61,9 +136,14 @@ class Axle:
     viscous_friction: Optional[float] = None
     static_load: Optional[float] = None
     actuator: Optional[Actuator] = None
+    actuator_kind: Optional[str] = None
+    faults: AxleFaults = field(default_factory=AxleFaults)
 
     def __post_init__(self):
         check_number("offset", self.offset, 0.0, 1000.0)
+        if self.actuator_kind is not None and self.actuator_kind not in ACTUATOR_KINDS:
+            raise ValueError(f"actuator: must be one of {list(ACTUATOR_KINDS)}, got "
+                             f"{self.actuator_kind!r}")
         for name, high in (("wheel_radius", 5.0), ("nominal_radius", 5.0),
                            ("wheel_inertia", 1e4), ("static_load", 1e7)):
             value = getattr(self, name)
@@ -101,6 +181,11 @@ class RailVehicle:
     pitch_height : float
         Height of the centre of gravity above the rail for the load-transfer model
         [m]; 0 keeps the static loads (default).
+    actuator : {"ep", "pneumatic"}
+        Brake actuation of every axle that does not say otherwise: the paper's EP
+        torque actuator (default) or the pneumatic cylinder with WSP valves.
+    pneumatic : PneumaticBrake
+        Parameters of the pneumatic cylinders (docs/actuation.md).
     """
 
     mass: float = 4 * 3517.0
@@ -108,9 +193,14 @@ class RailVehicle:
     axles: Tuple[Axle, ...] = field(
         default_factory=lambda: tuple(Axle(offset=o) for o in bogie_offsets()))
     pitch_height: float = 0.0
+    actuator: str = "ep"
+    pneumatic: PneumaticBrake = field(default_factory=PneumaticBrake)
 
     def __post_init__(self):
         check_number("vehicle.mass", self.mass, 0.0, 1e7, low_open=True)
+        if self.actuator not in ACTUATOR_KINDS:
+            raise ValueError(f"vehicle.actuator: must be one of {list(ACTUATOR_KINDS)}, got "
+                             f"{self.actuator!r}")
         check_number("vehicle.running_resistance", self.running_resistance, 0.0, 1e4)
         check_number("vehicle.pitch_height", self.pitch_height, 0.0, 5.0)
         axles = tuple(self.axles)
@@ -298,6 +388,8 @@ class VehicleScenario:
     vehicle : RailVehicle
     track : Track
     estimator : Estimator
+    wsp : WSPChannel
+        The WSP channels' watchdog.
     """
 
     base: Scenario
@@ -305,11 +397,16 @@ class VehicleScenario:
     track: Track = field(default_factory=Track)
     estimator: Estimator = field(default_factory=Estimator)
     name: str = "vehicle"
+    wsp: WSPChannel = field(default_factory=WSPChannel)
 
     def __post_init__(self):
         self.track.rows(self.base.rail_levels)  # refuses unknown conditions and overlaps
         for i, a in enumerate(self.vehicle.axles):
             (a.actuator or self.base.actuator).delay_steps(self.base.dt)
+            kind = a.actuator_kind or self.vehicle.actuator
+            if a.faults.dump_valve != "none" and kind != "pneumatic":
+                raise ValueError(f"faults[axle {i + 1}].dump_valve: a dump-valve fault needs "
+                                 f"the pneumatic actuator, axle {i + 1} has {kind!r}")
 
     @classmethod
     def from_quarter(cls, base, axle_count=4, **changes):
@@ -343,7 +440,9 @@ class VehicleScenario:
                 "static_load": a.static_load if a.static_load is not None
                 else self.vehicle.mass * GRAVITY / n,
                 "offset": a.offset,
-                "actuator": a.actuator or self.base.actuator}
+                "actuator": a.actuator or self.base.actuator,
+                "actuator_kind": a.actuator_kind or self.vehicle.actuator,
+                "faults": a.faults}
 
     @property
     def dt(self):
@@ -352,7 +451,7 @@ class VehicleScenario:
     def replace(self, **changes):
         """A copy with some fields changed; keys of the base scenario go to ``base``."""
         own = {k: v for k, v in changes.items() if k in ("vehicle", "track", "estimator",
-                                                         "name", "base")}
+                                                         "name", "base", "wsp")}
         rest = {k: v for k, v in changes.items() if k not in own}
         if rest:
             own["base"] = own.get("base", self.base).replace(**rest)

@@ -6,8 +6,8 @@ import numpy as np
 from ..layouts import STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
 from ..plant import Vehicle
 from ..simulation import check_components
-from .layouts import AXLE, AXLE_CHANNELS, AXLE_METRICS, ESTIMATOR, VCHANNELS, VEHICLE, \
-    VMETRICS, VRUN
+from .layouts import ACTUATOR_KINDS, AXLE, AXLE_CHANNELS, AXLE_METRICS, DUMP_FAULTS, \
+    ESTIMATOR, SENSOR_FAULTS, VCHANNELS, VEHICLE, VMETRICS, VRUN
 
 _MESSAGES = {STATUS_OK: "stopped at the stop speed",
              STATUS_NONFINITE: "a state became NaN or infinite",
@@ -51,6 +51,8 @@ def vehicle_inputs(vs, record=True):
                           "viscous_growth": sc.vehicle.viscous_growth})
     gains = vs.vehicle.pitch_gains()
     axle_rows, ctrl_rows = [], []
+    valve_slots = _valve_slots(ctrl)
+    slide = _slide_threshold(ctrl)
     for i, a in enumerate(axles):
         act = a["actuator"]
         lag_f, lag_m = act.lag_factors(dt)
@@ -59,14 +61,20 @@ def vehicle_inputs(vs, record=True):
             "wheel_inertia": a["wheel_inertia"], "viscous_friction": a["viscous_friction"],
             "static_load": a["static_load"], "offset": a["offset"], "pitch_gain": gains[i],
             "delay_steps": act.delay_steps(dt), "lag_factor": lag_f, "lag_mean": lag_m,
-            "max_torque": act.max_torque}))
+            "max_torque": act.max_torque,
+            **_pneumatic_values(vs.vehicle.pneumatic, a["actuator_kind"], act.max_torque),
+            **valve_slots, "watchdog_limit": vs.wsp.watchdog_limit,
+            "lockout_reset": vs.wsp.lockout_reset, **slide, **_fault_values(a["faults"])}))
         # each axle's controller instance is designed for its own share of the vehicle
         quarter = Vehicle(mass=vs.vehicle.mass / n, wheel_radius=a["nominal_radius"],
                           wheel_inertia=a["wheel_inertia"],
                           viscous_friction=a["viscous_friction"],
                           viscous_growth=sc.vehicle.viscous_growth,
                           running_resistance=vs.vehicle.running_resistance / n)
-        ctrl_rows.append(ctrl.parameters(quarter, a["static_load"]))
+        row = ctrl.parameters(quarter, a["static_load"])
+        if "pressure_feedback" in ctrl.parameter_layout and a["actuator_kind"] == "pneumatic":
+            row[ctrl.parameter_layout.index("pressure_feedback")] = 1.0
+        ctrl_rows.append(row)
     axle_p = np.array(axle_rows)
     ctrl_p = np.array(ctrl_rows)
     track = vs.track.rows(sc.rail_levels)
@@ -94,6 +102,41 @@ def vehicle_inputs(vs, record=True):
             noise, wheel_noise, speed_noise, accel_noise, est_p, ctrl.kind, ctrl_p,
             design.kind if design is not None else -1,
             design.parameters() if design is not None else np.zeros(0)), rows
+
+
+def _pneumatic_values(pn, kind, max_torque):
+    """The pneumatic slots of an axle's packed row (zeros-safe for the EP actuator)."""
+    return {"actuator_kind": ACTUATOR_KINDS.index(kind), "demand_pressure": pn.max_pressure,
+            "supply_pressure": pn.supply_pressure, "spring_pressure": pn.spring_pressure,
+            "fill_conductance": pn.fill_conductance,
+            "release_conductance": pn.release_conductance,
+            "dump_conductance": pn.dump_conductance, "critical_ratio": pn.critical_ratio,
+            "volume_factor": pn.volume_factor, "density_factor": pn.density_factor,
+            "torque_gain": pn.torque_gain(max_torque), "deadband": pn.deadband}
+
+
+def _valve_slots(ctrl):
+    """State slots of a valve-driving controller (``drives_valves``), by name; -1 else."""
+    names = {"slot_wsp_state": "wsp_state", "slot_hold_valve": "hold_valve",
+             "slot_dump_valve": "dump_valve", "slot_brake_fraction": "brake_fraction"}
+    if not getattr(ctrl, "drives_valves", False):
+        return {k: -1 for k in names}
+    layout = type(ctrl).state_layout
+    return {k: layout.index(v) for k, v in names.items()}
+
+
+def _slide_threshold(ctrl):
+    """The slide threshold of the metrics: the conventional WSP's, or its defaults."""
+    from ..controllers.conventional import ConventionalWSP
+
+    src = ctrl if isinstance(ctrl, ConventionalWSP) else ConventionalWSP()
+    return {"slide_threshold": src.slide_threshold, "slide_ratio": src.slide_ratio}
+
+
+def _fault_values(f):
+    return {"dump_fault": DUMP_FAULTS.index(f.dump_valve), "dump_fault_time": f.dump_valve_time,
+            "sensor_fault": SENSOR_FAULTS.index(f.speed_sensor),
+            "sensor_fault_start": f.speed_sensor_start, "sensor_fault_end": f.speed_sensor_end}
 
 
 @dataclass
@@ -138,7 +181,8 @@ class VehicleResult:
         axles = [{name: float(axle_metrics[i, q]) for q, name in enumerate(AXLE_METRICS)}
                  for i in range(n)]
         for a in axles:
-            a["wheel_lock_events"] = int(a["wheel_lock_events"])
+            for key in ("wheel_lock_events", "dump_cycles", "watchdog_trips"):
+                a[key] = int(a[key])
         series = {name: data[:, i].copy() for i, name in enumerate(VCHANNELS)}
         base = VCHANNELS.size
         series["axles"] = {name: data[:, base + q::AXLE_CHANNELS.size][:, :n].copy()

@@ -54,7 +54,8 @@ from railslip.vehicle.engine import (R_DT, R_TMAX, R_VSTOP, R_LOCK, R_NOISE_DT, 
                                      M_DISTANCE, M_WORK, M_CONTACT, M_RESIST, M_VISCOUS, M_DISTURB,
                                      M_RANDOM, M_KE0, M_KE1, M_MASS_E, M_EMAX, M_ERMS, M_END,
                                      M_STEPS, M_STATUS, Q_PEAK, Q_MAE, Q_LOCKS, Q_WORK, Q_CONTACT,
-                                     Q_MU, Q_LEVEL)
+                                     Q_MU, Q_LEVEL, Q_RMS, Q_SLIDE_T, X_SLIDE, X_SLIDE_RATIO,
+                                     X_ACT_KIND, X_DUMP_FAULT, X_SENSOR_FAULT)
 from railslip.vehicle.plant import vehicle_plant_step
 
 # The generated dispatchers; None until compiled (see railslip.dispatch).
@@ -94,7 +95,8 @@ ASTATE = Layout(("wheel_speed", "adhesion_state", "lag_state", "locked", "track_
                  "adhesion_coefficient", "conditioning",
                  # sums over the run
                  "peak_slip_ratio", "slip_error_integral", "wheel_lock_events", "brake_work",
-                 "contact_work", "adhesion_coefficient_integral", "rail_level_integral"),
+                 "contact_work", "adhesion_coefficient_integral", "rail_level_integral",
+                 "slip_square_integral", "slide_time"),
                 "axle stepper state")
 """Each axle's entries of a run's state (one row per axle; SI units)."""
 (K_K, K_V, K_DIST, K_WB, K_WC, K_WR, K_WV, K_WD, K_WRAND, K_EMAX, K_ESQ, K_MASS_E, K_MASS_PREV,
@@ -102,7 +104,7 @@ ASTATE = Layout(("wheel_speed", "adhesion_state", "lag_state", "locked", "track_
  K_TIME, K_MASS, K_SLIPREF, K_CTRL_LEVEL, K_VEST, K_ACCEL, K_VERR, K_FRES) = range(VSTATE.size)
 (J_W, J_Z, J_LAG, J_LOCKED, J_PTR, J_NORMAL, J_LEVEL, J_VISC, J_CONTAM, J_CELL, J_WM,
  J_TORQUE, J_COMMAND, J_LAMBDA, J_FADH, J_MU, J_COND, J_PEAK, J_SLIPERR, J_LOCKS, J_WB, J_WC,
- J_MU_INT, J_LEVEL_INT) = range(ASTATE.size)
+ J_MU_INT, J_LEVEL_INT, J_SLIP_SQ, J_SLIDE_T) = range(ASTATE.size)
 N_VSTATE = VSTATE.size
 N_ASTATE = ASTATE.size
 
@@ -360,6 +362,9 @@ def vehicle_advance(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, nois
             mu_i = f_adh[i] / normal[i] if normal[i] > 0.0 else 0.0
             xa[i, J_MU_INT] += h * mu_i
             xa[i, J_LEVEL_INT] += h * xa[i, J_LEVEL]
+            xa[i, J_SLIP_SQ] += h * lam[i] * lam[i]
+            if v - radius[i] * w[i] > axle_p[i, X_SLIDE] + axle_p[i, X_SLIDE_RATIO] * v:
+                xa[i, J_SLIDE_T] += h
             if lam[i] > xa[i, J_PEAK]:
                 xa[i, J_PEAK] = lam[i]
             if xa[i, J_LOCKED] == 0.0 and lam[i] >= lock_threshold:
@@ -445,13 +450,31 @@ def vehicle_state_metrics(run_p, axle_p, xv, xa, metrics, axle_metrics):
         axle_metrics[i, Q_MAE] = xa[i, J_SLIPERR]
         axle_metrics[i, Q_MU] = xa[i, J_MU_INT]
         axle_metrics[i, Q_LEVEL] = xa[i, J_LEVEL_INT]
+        axle_metrics[i, Q_SLIDE_T] = xa[i, J_SLIDE_T]
+        axle_metrics[i, Q_RMS] = xa[i, J_SLIP_SQ]
         if t_end > 0.0:
             axle_metrics[i, Q_MAE] /= t_end
             axle_metrics[i, Q_MU] /= t_end
             axle_metrics[i, Q_LEVEL] /= t_end
+            axle_metrics[i, Q_RMS] = np.sqrt(axle_metrics[i, Q_RMS] / t_end)
 
 
 # ---------------------------------------------------------------- one run
+def _refuse_channels(axle_p, controller):
+    """The stepping runs the EP actuator under torque commands: no pneumatic cylinder,
+    no valve-driving controller, no injected fault (simulate_vehicle runs those)."""
+    if getattr(controller, "drives_valves", False):
+        raise ValueError(f"controller: {controller.name!r} drives valves, which needs the "
+                         f"engine's WSP channel (watchdog); use simulate_vehicle")
+    for i in range(axle_p.shape[0]):
+        if axle_p[i, X_ACT_KIND] > 0.5:
+            raise ValueError(f"vehicle.actuator: the stepping API runs the EP actuator only; "
+                             f"axle {i + 1} is pneumatic (use simulate_vehicle)")
+        if axle_p[i, X_DUMP_FAULT] > 0.5 or axle_p[i, X_SENSOR_FAULT] > 0.5:
+            raise ValueError(f"faults: the stepping API runs no faults; axle {i + 1} has one "
+                             f"(use simulate_vehicle)")
+
+
 class VehicleStepper:
     """One braking run of a vehicle scenario, advanced by per-axle commands from outside.
 
@@ -475,6 +498,7 @@ class VehicleStepper:
 
         self.scenario = scenario
         inputs, _ = vehicle_inputs(scenario, record=False)
+        _refuse_channels(inputs[2], scenario.base.controller)
         (self.run_p, self.veh_p, self.axle_p, self.track, self.schedule, self.adh_kind,
          self.adh_p, self.noise, self.wheel_noise, self.speed_noise, self.accel_noise,
          self.est_p, *_) = inputs
