@@ -243,16 +243,16 @@ def orifice_flow(conductance, critical_ratio, density_factor, upstream, downstre
 
 
 @kernel
-def _flows(p, hold_closed, dump_open, demand, supply, c_fill, c_release, c_dump, b, rho):
-    """(fill, vent) mass flows [kg/s] at gauge pressure ``p`` (eq. P1's terms)."""
+def _flows(p, relay, dump_open, supply, c_fill, c_release, c_dump, b, rho):
+    """(fill, vent) mass flows [kg/s] at gauge pressure ``p`` (eq. P1's terms); ``relay``
+    is 1 while the relay valve fills, -1 while it releases, 0 when lapped or cut off."""
     pa = p + ATMOSPHERE
     fill = 0.0
     vent = 0.0
-    if not hold_closed:
-        if p < demand:
-            fill = orifice_flow(c_fill, b, rho, supply + ATMOSPHERE, pa)
-        elif p > demand:
-            vent = orifice_flow(c_release, b, rho, pa, ATMOSPHERE)
+    if relay > 0:
+        fill = orifice_flow(c_fill, b, rho, supply + ATMOSPHERE, pa)
+    elif relay < 0:
+        vent = orifice_flow(c_release, b, rho, pa, ATMOSPHERE)
     if dump_open:
         vent += orifice_flow(c_dump, b, rho, pa, ATMOSPHERE)
     return fill, vent
@@ -268,21 +268,21 @@ def cylinder_step(p, hold_closed, dump_open, demand, supply, c_fill, c_release, 
     below atmospheric. The vented mass is the step's outflow to atmosphere (exact
     mass balance when nothing fills).
     """
-    f0, v0 = _flows(p, hold_closed, dump_open, demand, supply, c_fill, c_release, c_dump, b,
-                    rho)
+    relay = 0
+    if not hold_closed:  # the relay valve works towards the demand, and laps there
+        relay = 1 if p < demand else (-1 if p > demand else 0)
+    f0, v0 = _flows(p, relay, dump_open, supply, c_fill, c_release, c_dump, b, rho)
     p1 = p + dt * volume_factor * (f0 - v0)
+    if (relay > 0 and p1 > demand and not dump_open) or (relay < 0 and p1 < demand):
+        p1 = demand
     if p1 < 0.0:
         p1 = 0.0
-    f1, v1 = _flows(p1, hold_closed, dump_open, demand, supply, c_fill, c_release, c_dump, b,
-                    rho)
+    f1, v1 = _flows(p1, relay, dump_open, supply, c_fill, c_release, c_dump, b, rho)
     fill = 0.5 * (f0 + f1)
     vent = 0.5 * (v0 + v1)
     p_new = p + dt * volume_factor * (fill - vent)
-    if not hold_closed and not dump_open:  # the relay valve laps at the demand
-        if p <= demand and p_new > demand:
-            p_new = demand
-        elif p >= demand and p_new < demand:
-            p_new = demand
+    if (relay > 0 and p_new > demand) or (relay < 0 and p_new < demand):
+        p_new = demand
     if p_new < 0.0:
         p_new = 0.0
     if fill == 0.0:

@@ -184,7 +184,8 @@ class ConventionalWSP(Controller):
         (1.6: the dump valve's full vent in about 0.6 s, docs/actuation.md).
     demand : float
         The driver's (brake controller's) demand as a fraction of the axle's maximum
-        torque / cylinder pressure [-] (0.5, reconstructed: a full-service brake).
+        torque [-] (0.3, reconstructed: 2.4 kN m of the paper's 8 kN m asks mu = 0.16
+        at its 34.5 kN axle load, an emergency brake of about 1.5 m/s^2).
     deceleration_time_constant : float
         Filter of the wheel deceleration [s] (0.02, reconstructed).
     min_speed : float
@@ -208,7 +209,7 @@ class ConventionalWSP(Controller):
     vent_time: float = 0.1
     reapply_rate: float = 0.5
     vent_rate: float = 1.6
-    demand: float = 0.5
+    demand: float = 0.3
     deceleration_time_constant: float = 0.02
     min_speed: float = 1.0
     pressure_feedback: float = 0.0
