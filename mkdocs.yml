@@ -76,6 +76,7 @@ nav:
   - User guide:
       - Configuration files: configuration.md
       - The braked vehicle: vehicle.md
+      - Brake actuation and the conventional WSP: actuation.md
       - Railway adhesion models: adhesion.md
       - Identification: identification.md
       - Sweeps: sweeps.md

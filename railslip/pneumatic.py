@@ -295,10 +295,11 @@ def cylinder_step(p, hold_closed, dump_open, demand, supply, c_fill, c_release, 
 def valve_mapping(command, pressure, spring, torque_gain, demand, deadband):
     """Valve states for a continuous torque command (docs/actuation.md).
 
-    The command's target pressure ``p* = p_spring + T / k_T`` (0 for no torque),
-    bounded by the demand; below ``p* - deadband`` the hold valve opens (fill,
-    state 0), above ``p* + deadband`` the dump valve vents (state 2), else both stay
-    closed (hold, state 1). Returns ``(hold_closed, dump_open, state)``.
+    The command's target pressure ``p* = p_spring + T / k_T`` (0 for no torque);
+    below ``p* - deadband`` the hold valve opens (fill, state 0), above ``p* +
+    deadband`` the dump valve vents (state 2), else both stay closed (hold, state 1).
+    A target at or above the demand fills: the relay valve laps at the demand.
+    Returns ``(hold_closed, dump_open, state)``.
     """
     target = spring + command / torque_gain if command > 0.0 else 0.0
     if target >= demand:  # full demand: the relay valve fills and laps at it
