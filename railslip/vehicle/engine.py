@@ -343,6 +343,22 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     vent_time = np.zeros(n)
     clear_time = np.zeros(n)
     valves = np.zeros((n, 3))
+    # per-axle switches, read once: the EP path under a continuous command skips them
+    pneumatic = np.zeros(n, dtype=np.bool_)
+    channel = np.zeros(n, dtype=np.bool_)
+    sensor_fault = np.zeros(n, dtype=np.bool_)
+    slot_fraction = np.full(n, -1, dtype=np.int64)
+    slide0 = np.empty(n)
+    slide1 = np.empty(n)
+    max_torque = np.empty(n)
+    for i in range(n):
+        pneumatic[i] = axle_p[i, X_ACT_KIND] > 0.5
+        channel[i] = pneumatic[i] or axle_p[i, X_SLOT_HOLD] >= 0.0
+        sensor_fault[i] = axle_p[i, X_SENSOR_FAULT] > 0.5
+        slot_fraction[i] = int(axle_p[i, X_SLOT_FRACTION])
+        slide0[i] = axle_p[i, X_SLIDE]
+        slide1[i] = axle_p[i, X_SLIDE_RATIO]
+        max_torque[i] = axle_p[i, X_TMAX]
     # energy per metre of rail each axle has left on each cell (models conditioned by
     # the track only): axle i sees what axles 0..i-1 left where it is
     n_cells = int(v * t_max / cell) + 2 if conditioning else 0
@@ -408,11 +424,12 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
         v_fast = 0.0
         for i in range(n):
             w_m[i] = w[i] + (wheel_noise[i, k] if wheel_noise.shape[1] > 0 else 0.0)
-            sf = axle_p[i, X_SENSOR_FAULT]
-            if sf > 0.5 and axle_p[i, X_SENSOR_T0] <= t < axle_p[i, X_SENSOR_T1]:
-                w_m[i] = 0.0 if sf < 1.5 else held_w[i]  # dropout: zero or the last reading
-            else:
-                held_w[i] = w_m[i]
+            if sensor_fault[i]:
+                if axle_p[i, X_SENSOR_T0] <= t < axle_p[i, X_SENSOR_T1]:
+                    # a dropout: zero or the last good reading
+                    w_m[i] = 0.0 if axle_p[i, X_SENSOR_FAULT] < 1.5 else held_w[i]
+                else:
+                    held_w[i] = w_m[i]
             lin = nominal[i] * w_m[i]
             if i == 0 or lin > v_fast:
                 v_fast = lin
@@ -452,16 +469,16 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                     design_normal, ctrl_level, dt)
             else:
                 design_mu = np.nan
-            slot_f = int(axle_p[i, X_SLOT_FRACTION])
-            if slot_f >= 0:  # a valve-driving controller reads the brake it has now
-                ctrl_state[i, slot_f] = fraction[i]
+            if slot_fraction[i] >= 0:  # a valve-driving controller reads its brake now
+                ctrl_state[i, slot_fraction[i]] = fraction[i]
             command[i], s_var[i], _ = controller_step(
                 ctrl_kind, ctrl_p[i], ctrl_state[i], design_mu, dt, v_est, w_m[i], accel,
-                lam_ref, ctrl_level, nominal[i], axle_p[i, X_TMAX])
-            valve_channel(i, k, dt, t, axle_p, ctrl_state, command[i], pressure[i], v_est,
-                          nominal[i] * w_m[i], lockout, vent_time, clear_time, valves,
-                          axle_metrics)
-            if axle_p[i, X_ACT_KIND] > 0.5:  # pneumatic cylinder through its valves
+                lam_ref, ctrl_level, nominal[i], max_torque[i])
+            if channel[i]:
+                valve_channel(i, k, dt, t, axle_p, ctrl_state, command[i], pressure[i], v_est,
+                              nominal[i] * w_m[i], lockout, vent_time, clear_time, valves,
+                              axle_metrics)
+            if pneumatic[i]:  # the cylinder through its valves
                 p0 = pressure[i]
                 pressure[i], vented = cylinder_step(
                     p0, valves[i, 0] > 0.5, valves[i, 1] > 0.5, axle_p[i, X_P_DEMAND],
@@ -473,14 +490,14 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                 lift = 0.5 * (p0 + pressure[i]) - axle_p[i, X_P_SPRING]  # eq. P3, mean
                 torque[i] = axle_p[i, X_K_T] * lift if lift > 0.0 else 0.0
                 lift = pressure[i] - axle_p[i, X_P_SPRING]
-                fraction[i] = (axle_p[i, X_K_T] * lift / axle_p[i, X_TMAX] if lift > 0.0
-                               else 0.0)
+                fraction[i] = axle_p[i, X_K_T] * lift / max_torque[i] if lift > 0.0 else 0.0
             else:
                 d = int(axle_p[i, X_DELAY])
                 torque[i] = actuator_step(act_buffer[i, :d + 1], k, act_state[i], command[i],
                                           axle_p[i, X_TMAX], axle_p[i, X_LAG],
                                           axle_p[i, X_MEAN])
-                fraction[i] = torque[i] / axle_p[i, X_TMAX]
+                if channel[i]:
+                    fraction[i] = torque[i] / max_torque[i]
             t_dist[i] = disturbance_torque(veh_p[V_TD_RATIO], veh_p[V_TD_DECAY],
                                            veh_p[V_TD_FREQ], t, torque[i])
 
@@ -581,7 +598,7 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
             axle_metrics[i, Q_MU] += h * (f_adh[i] / normal[i] if normal[i] > 0.0 else 0.0)
             axle_metrics[i, Q_LEVEL] += h * level[i]
             axle_metrics[i, Q_RMS] += h * lam[i] * lam[i]
-            if v - radius[i] * w[i] > axle_p[i, X_SLIDE] + axle_p[i, X_SLIDE_RATIO] * v:
+            if v - radius[i] * w[i] > slide0[i] + slide1[i] * v:
                 axle_metrics[i, Q_SLIDE_T] += h
             if lam[i] > axle_metrics[i, Q_PEAK]:
                 axle_metrics[i, Q_PEAK] = lam[i]
