@@ -179,3 +179,22 @@ def test_per_axle_actuator_and_batch_equals_single_runs():
         for i, axle in enumerate(single.axle_metrics):
             for q, name in enumerate(AXLE_METRICS):
                 assert abs(axle_metrics[r, i, q] - axle[name]) <= 1e-9 * max(1.0, abs(axle[name]))
+
+
+def test_per_bogie_cylinders_share_pressure_and_count_air_once():
+    vs = _vehicle("conventional")
+    vs = replace(vs, vehicle=replace(vs.vehicle, cylinder_groups=(0, 0, 1, 1)))
+    r = simulate_vehicle(vs)
+    p = r.series["axles"]["cylinder_pressure_Pa"]
+    assert np.array_equal(p[:, 0], p[:, 1]) and np.array_equal(p[:, 2], p[:, 3])
+    assert not np.array_equal(p[:, 0], p[:, 2]) or p[:, 0].max() > 0
+    air = [a["air_vented_kg"] for a in r.axle_metrics]
+    assert air[1] == 0.0 and air[3] == 0.0 and air[0] > 0.0
+    assert r.metrics["air_vented_kg"] == pytest.approx(sum(air))
+    with pytest.raises(ValueError, match="cylinder_groups"):
+        replace(vs, vehicle=replace(vs.vehicle, actuator="ep"))
+    from railslip.vehicle.config import parse_vehicle_config
+
+    cfg = parse_vehicle_config('preset = "paper-section7"\n[vehicle]\naxle_count = 4\n'
+                               'actuator = "pneumatic"\ncylinders = "bogie"\n')
+    assert cfg.vehicle.cylinder_groups == (0, 0, 1, 1)

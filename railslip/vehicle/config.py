@@ -50,6 +50,7 @@ class AxleSection(_Section):
 
 class VehicleConfigSection(_Section):
     actuator: Optional[Literal[ACTUATOR_KINDS]] = None
+    cylinders: Optional[Literal["axle", "bogie"]] = None
     axle_count: Optional[int] = Field(None, ge=1, le=32)
     bogies: Optional[int] = Field(None, ge=1, le=16)
     wheelbase: Optional[float] = Field(None, gt=0, le=100, description="[m]")
@@ -239,7 +240,9 @@ def _build(cfg, data, source, record_interval_default):
                          if v.running_resistance is not None
                          else n * base.vehicle.running_resistance,
                          axles=tuple(built), pitch_height=v.pitch_height or 0.0,
-                         actuator=v.actuator or "ep", pneumatic=pneumatic)
+                         actuator=v.actuator or "ep", pneumatic=pneumatic,
+                         cylinder_groups=tuple(i // (n // bogies) for i in range(n))
+                         if v.cylinders == "bogie" else None)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     track, estimator = Track(), Estimator()

@@ -103,6 +103,7 @@ X_DUMP_FAULT_T = AXLE.index("dump_fault_time")
 X_SENSOR_FAULT = AXLE.index("sensor_fault")
 X_SENSOR_T0 = AXLE.index("sensor_fault_start")
 X_SENSOR_T1 = AXLE.index("sensor_fault_end")
+X_LEADER = AXLE.index("cylinder_leader")
 E_KIND = ESTIMATOR.index("kind")
 E_DEC = ESTIMATOR.index("deceleration_limit")
 E_ACC = ESTIMATOR.index("acceleration_limit")
@@ -351,8 +352,12 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     slide0 = np.empty(n)
     slide1 = np.empty(n)
     max_torque = np.empty(n)
+    leader = np.empty(n, dtype=np.int64)
+    any_pneumatic = False
     for i in range(n):
         pneumatic[i] = axle_p[i, X_ACT_KIND] > 0.5
+        any_pneumatic = any_pneumatic or pneumatic[i]
+        leader[i] = int(axle_p[i, X_LEADER])
         channel[i] = pneumatic[i] or axle_p[i, X_SLOT_HOLD] >= 0.0
         sensor_fault[i] = axle_p[i, X_SENSOR_FAULT] > 0.5
         slot_fraction[i] = int(axle_p[i, X_SLOT_FRACTION])
@@ -478,28 +483,47 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
                 valve_channel(i, k, dt, t, axle_p, ctrl_state, command[i], pressure[i], v_est,
                               nominal[i] * w_m[i], lockout, vent_time, clear_time, valves,
                               axle_metrics)
-            if pneumatic[i]:  # the cylinder through its valves
+            if pneumatic[i]:
+                continue  # its cylinder is stepped below, once every channel has decided
+            d = int(axle_p[i, X_DELAY])
+            torque[i] = actuator_step(act_buffer[i, :d + 1], k, act_state[i], command[i],
+                                      axle_p[i, X_TMAX], axle_p[i, X_LAG], axle_p[i, X_MEAN])
+            if channel[i]:
+                fraction[i] = torque[i] / max_torque[i]
+            t_dist[i] = disturbance_torque(veh_p[V_TD_RATIO], veh_p[V_TD_DECAY],
+                                           veh_p[V_TD_FREQ], t, torque[i])
+        if any_pneumatic:
+            # the cylinders through their valves; a cylinder shared by a bogie's axles (its
+            # leader the first of them) holds when any of its channels holds and vents when
+            # any vents
+            for i in range(n):
+                if not pneumatic[i] or leader[i] != i:
+                    continue
+                hold_c = valves[i, 0]
+                dump_c = valves[i, 1]
+                for jj in range(i + 1, n):
+                    if leader[jj] == i:
+                        hold_c = hold_c if hold_c > valves[jj, 0] else valves[jj, 0]
+                        dump_c = dump_c if dump_c > valves[jj, 1] else valves[jj, 1]
                 p0 = pressure[i]
                 pressure[i], vented = cylinder_step(
-                    p0, valves[i, 0] > 0.5, valves[i, 1] > 0.5, axle_p[i, X_P_DEMAND],
+                    p0, hold_c > 0.5, dump_c > 0.5, axle_p[i, X_P_DEMAND],
                     axle_p[i, X_P_SUPPLY], axle_p[i, X_C_FILL], axle_p[i, X_C_RELEASE],
                     axle_p[i, X_C_DUMP], axle_p[i, X_B_CRIT], axle_p[i, X_VOL],
                     axle_p[i, X_RHO], dt)
                 air[i] += vented
                 axle_metrics[i, Q_AIR] += vented
-                lift = 0.5 * (p0 + pressure[i]) - axle_p[i, X_P_SPRING]  # eq. P3, mean
-                torque[i] = axle_p[i, X_K_T] * lift if lift > 0.0 else 0.0
-                lift = pressure[i] - axle_p[i, X_P_SPRING]
-                fraction[i] = axle_p[i, X_K_T] * lift / max_torque[i] if lift > 0.0 else 0.0
-            else:
-                d = int(axle_p[i, X_DELAY])
-                torque[i] = actuator_step(act_buffer[i, :d + 1], k, act_state[i], command[i],
-                                          axle_p[i, X_TMAX], axle_p[i, X_LAG],
-                                          axle_p[i, X_MEAN])
-                if channel[i]:
-                    fraction[i] = torque[i] / max_torque[i]
-            t_dist[i] = disturbance_torque(veh_p[V_TD_RATIO], veh_p[V_TD_DECAY],
-                                           veh_p[V_TD_FREQ], t, torque[i])
+                for jj in range(i, n):
+                    if leader[jj] != i:
+                        continue
+                    pressure[jj] = pressure[i]
+                    lift = 0.5 * (p0 + pressure[i]) - axle_p[jj, X_P_SPRING]  # eq. P3, mean
+                    torque[jj] = axle_p[jj, X_K_T] * lift if lift > 0.0 else 0.0
+                    lift = pressure[i] - axle_p[jj, X_P_SPRING]
+                    fraction[jj] = (axle_p[jj, X_K_T] * lift / max_torque[jj] if lift > 0.0
+                                    else 0.0)
+                    t_dist[jj] = disturbance_torque(veh_p[V_TD_RATIO], veh_p[V_TD_DECAY],
+                                                    veh_p[V_TD_FREQ], t, torque[jj])
 
         # 5. adhesion per axle and the coupled plant step
         j = int(t / noise_dt + 1e-9)

@@ -37,7 +37,9 @@ AXLE = Layout(("wheel_radius", "nominal_radius", "wheel_inertia", "viscous_frict
                "watchdog_limit", "lockout_reset", "slide_threshold", "slide_ratio",
                # faults (codes of FAULT_KINDS)
                "dump_fault", "dump_fault_time", "sensor_fault", "sensor_fault_start",
-               "sensor_fault_end"), "axle parameters")
+               "sensor_fault_end",
+               # the axle whose cylinder this axle's brake shares (itself: its own)
+               "cylinder_leader"), "axle parameters")
 """One row per axle: true and nominal (what the electronics assumes) wheel radius
 [m], inertia [kg m^2], B_0 [N m s], static load [N], distance behind the leading
 axle [m] and its brake actuator: the EP actuator's dead time in steps, exact lag
@@ -46,7 +48,9 @@ pneumatic cylinder's pressures [Pa gauge], ISO 6358 conductances [m^3/(s Pa)],
 critical ratio, ``R T / V``, ``rho_0 sqrt(T_0/T)``, torque gain [N m/Pa] and the
 continuous command's deadband [Pa]; the state slots of a valve-driving controller
 (``-1`` when it has none); the watchdog's limit and reset time [s]; the slide
-threshold ``slide_threshold + slide_ratio v`` [m/s] of the metrics; the faults."""
+threshold ``slide_threshold + slide_ratio v`` [m/s] of the metrics; the faults;
+``cylinder_leader``, the first axle of the group that shares one cylinder (per-bogie
+cylinders), or the axle itself."""
 
 ACTUATOR_KINDS = ("ep", "pneumatic")
 """Actuator names; their index is ``actuator_kind``."""

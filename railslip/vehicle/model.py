@@ -186,6 +186,9 @@ class RailVehicle:
         torque actuator (default) or the pneumatic cylinder with WSP valves.
     pneumatic : PneumaticBrake
         Parameters of the pneumatic cylinders (docs/actuation.md).
+    cylinder_groups : tuple of int, optional
+        Axles with the same number share one cylinder and valve pair (per-bogie
+        cylinders, e.g. ``(0, 0, 1, 1)``); default one cylinder per axle.
     """
 
     mass: float = 4 * 3517.0
@@ -195,6 +198,7 @@ class RailVehicle:
     pitch_height: float = 0.0
     actuator: str = "ep"
     pneumatic: PneumaticBrake = field(default_factory=PneumaticBrake)
+    cylinder_groups: Optional[Tuple[int, ...]] = None
 
     def __post_init__(self):
         check_number("vehicle.mass", self.mass, 0.0, 1e7, low_open=True)
@@ -210,6 +214,18 @@ class RailVehicle:
             raise ValueError("vehicle.axles: offsets must start at 0 (the leading axle) and "
                              f"not decrease, got {[a.offset for a in axles]}")
         object.__setattr__(self, "axles", axles)
+        if self.cylinder_groups is not None:
+            groups = tuple(self.cylinder_groups)
+            if len(groups) != len(axles) or not all(
+                    isinstance(g, int) and not isinstance(g, bool) for g in groups):
+                raise ValueError(f"vehicle.cylinder_groups: one whole number per axle "
+                                 f"({len(axles)}), got {list(groups)!r}")
+            object.__setattr__(self, "cylinder_groups", groups)
+
+    def cylinder_leaders(self):
+        """Per axle, the first axle of its cylinder group (itself: its own cylinder)."""
+        groups = self.cylinder_groups or tuple(range(self.axle_count))
+        return [groups.index(g) for g in groups]
 
     @property
     def axle_count(self):
@@ -404,6 +420,11 @@ class VehicleScenario:
         for i, a in enumerate(self.vehicle.axles):
             (a.actuator or self.base.actuator).delay_steps(self.base.dt)
             kind = a.actuator_kind or self.vehicle.actuator
+            lead = self.vehicle.cylinder_leaders()[i]
+            lead_kind = self.vehicle.axles[lead].actuator_kind or self.vehicle.actuator
+            if lead != i and (kind != "pneumatic" or lead_kind != "pneumatic"):
+                raise ValueError(f"vehicle.cylinder_groups: axles {lead + 1} and {i + 1} share "
+                                 f"a cylinder, so both need the pneumatic actuator")
             if a.faults.dump_valve != "none" and kind != "pneumatic":
                 raise ValueError(f"faults[axle {i + 1}].dump_valve: a dump-valve fault needs "
                                  f"the pneumatic actuator, axle {i + 1} has {kind!r}")

@@ -53,6 +53,7 @@ def vehicle_inputs(vs, record=True):
     axle_rows, ctrl_rows = [], []
     valve_slots = _valve_slots(ctrl)
     slide = _slide_threshold(ctrl)
+    leaders = vs.vehicle.cylinder_leaders()
     for i, a in enumerate(axles):
         act = a["actuator"]
         lag_f, lag_m = act.lag_factors(dt)
@@ -64,7 +65,8 @@ def vehicle_inputs(vs, record=True):
             "max_torque": act.max_torque,
             **_pneumatic_values(vs.vehicle.pneumatic, a["actuator_kind"], act.max_torque),
             **valve_slots, "watchdog_limit": vs.wsp.watchdog_limit,
-            "lockout_reset": vs.wsp.lockout_reset, **slide, **_fault_values(a["faults"])}))
+            "lockout_reset": vs.wsp.lockout_reset, **slide, **_fault_values(a["faults"]),
+            "cylinder_leader": leaders[i]}))
         # each axle's controller instance is designed for its own share of the vehicle
         quarter = Vehicle(mass=vs.vehicle.mass / n, wheel_radius=a["nominal_radius"],
                           wheel_inertia=a["wheel_inertia"],
