@@ -369,3 +369,32 @@ def test_sweep_axes_over_the_new_parameters():
     assert {"axle1_dump_cycles", "axle1_air_vented_kg", "air_vented_kg"} <= set(df)
     assert df["axle1_air_vented_kg"].nunique() == 4  # every axis value reaches the run
     assert (df["axle1_dump_cycles"] > 0).all()
+
+
+# Metrics of the base commit (before the brake actuation of issue 10), measured there: the
+# paper's quarter-model cases (Table 5) and the 4-axle vehicle on the default EP actuator.
+BASE_QUARTER = {("pi", "beam"): (714.4488732951877, 1231439.7259562572, 0.06418502680907837),
+                ("pi", "bristle"): (688.2908089898916, 1248764.2114357997, 0.06057620674610209),
+                ("asmc", "beam"): (572.8954686103064, 1138827.9812297537, 0.029806408272154944),
+                ("asmc", "bristle"): (550.4492792191509, 1084189.0627146561,
+                                      0.043346633410900025)}
+
+
+@pytest.mark.parametrize("case", sorted(BASE_QUARTER))
+def test_table5_cases_unchanged(case):
+    r = simulate(get_scenario("paper-section7", controller=case[0], design_model=case[1]),
+                 record=False)
+    got = (r.metrics["braking_distance_m"], r.metrics["brake_work_J"], r.metrics["slip_mae"])
+    assert got == pytest.approx(BASE_QUARTER[case], rel=1e-12, abs=0.0)
+
+
+def test_vehicle_ep_results_unchanged():
+    r = simulate_vehicle(get_vehicle_scenario("paper-vehicle"), record=False)
+    assert r.metrics["braking_distance_m"] == pytest.approx(638.2479975874827, rel=1e-12)
+    assert r.metrics["brake_work_J"] == pytest.approx(3120014.48559433, rel=1e-12)
+    assert r.metrics["estimator_rms_error_m_s"] == pytest.approx(4.602697636303323, rel=1e-12)
+    r = simulate_vehicle(get_vehicle_scenario("paper-vehicle", controller="pi",
+                                              design_model="beam"), record=False)
+    assert r.metrics["braking_distance_m"] == pytest.approx(680.9597954514493, rel=1e-12)
+    assert r.metrics["brake_work_J"] == pytest.approx(2739405.6008698256, rel=1e-12)
+    assert r.metrics["air_vented_kg"] == 0.0 and r.metrics["free_air_l"] == 0.0
