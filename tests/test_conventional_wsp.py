@@ -18,6 +18,7 @@ from railslip.layouts import CONTROLLER_STATE_SLOTS
 from railslip.vehicle import engine as vehicle_engine
 from railslip.vehicle import get_vehicle_scenario, simulate_vehicle
 from railslip.vehicle.config import load_vehicle_config, parse_vehicle_config
+from railslip.vehicle.layouts import AXLE_METRICS
 from railslip.vehicle.model import AxleFaults, WSPChannel
 from railslip.vehicle.simulation import vehicle_inputs
 
@@ -142,9 +143,6 @@ class Channel:
         self.vent = np.zeros(1)
         self.clear = np.zeros(1)
         self.valves = np.zeros((1, 3))
-        self.metrics = np.zeros((1, inputs[2].shape[1]))
-        from railslip.vehicle.layouts import AXLE_METRICS
-
         self.metrics = np.zeros((1, AXLE_METRICS.size))
         self.q = AXLE_METRICS
         self.k = 0
