@@ -234,11 +234,13 @@ def run_vehicle_batch(scenarios, parallel=True):
     return run_vehicle_inputs(ins, n, parallel)
 
 
-def run_vehicle_inputs(ins, n, parallel=True, threads=None):
+def run_vehicle_inputs(ins, n, parallel=True, threads=None, record=None, rows=None):
     """:func:`run_vehicle_batch` of runs already packed by :func:`vehicle_inputs`
     (``record=False``), all with ``n`` axles; ``threads`` limits the parallel loop
     (default: all numba threads). The sweeps (:mod:`railslip.sweep.vehicle_runs`)
-    pack each run once, so a run that cannot be packed is a row, not a failed batch."""
+    pack each run once, so a run that cannot be packed is a row, not a failed batch.
+    ``record`` ``(R, rows, channels)`` and ``rows`` ``(R,)`` (int64), when given, receive
+    every run's series and its number of rows (railslip.assessment)."""
     import numba
 
     col = list(zip(*ins))
@@ -251,10 +253,12 @@ def run_vehicle_inputs(ins, n, parallel=True, threads=None):
             np.array(col[14], dtype=np.int64), _pad([np.atleast_1d(c) for c in col[15]]))
     # empty noise arrays must stay empty (size 0 means no noise), not zero-padded
     R = len(ins)
-    record = np.zeros((R, 0, VCHANNELS.size + n * AXLE_CHANNELS.size))
+    if record is None:
+        record = np.zeros((R, 0, VCHANNELS.size + n * AXLE_CHANNELS.size))
     metrics = np.zeros((R, VMETRICS.size))
     axle_metrics = np.zeros((R, n, AXLE_METRICS.size))
-    rows = np.zeros(R, dtype=np.int64)
+    if rows is None:
+        rows = np.zeros(R, dtype=np.int64)
     eng = _engine()
     if not parallel:
         eng.vehicle_batch_serial(*args, record, metrics, axle_metrics, rows)

@@ -1,0 +1,123 @@
+"""The assessment's metrics of one run (formulas: docs/assessment.md, "Metrics").
+
+Engine metrics are used where the vehicle engine has them (exact, every step):
+stopping distance and time, peak slip, wheel-lock events, the estimator's error and,
+with the pneumatic brake (the ``wsp`` branch), air, dump cycles, longest vent,
+slide time, RMS slip and watchdog trips. The rest comes from the recorded series at
+the suite's ``record_interval`` (10 ms by default), each sample weighted by the time
+to the next one (the last up to the stop): adhesion utilisation, the used and the
+available mu, and, where the engine has none, RMS slip and slide time.
+"""
+import numpy as np
+
+VEHICLE_METRICS = ("stopped", "stopping_distance_m", "stopping_time_s", "reference_distance_m",
+                   "reference_time_s", "distance_extension", "adhesion_utilisation",
+                   "peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "longest_vent_s",
+                   "wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg",
+                   "free_air_l", "estimator_max_error_kmh", "mean_mu_used",
+                   "mean_mu_available")
+"""Columns of a vehicle row (axle rows have the per-axle subset)."""
+
+AXLE_METRICS = ("peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "longest_vent_s",
+                "wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg",
+                "adhesion_utilisation", "mean_mu_used", "mean_mu_available")
+"""Columns of an axle row."""
+
+ENGINE_AXLE = ("rms_slip_ratio", "slide_time_s", "longest_vent_s", "dump_cycles",
+               "watchdog_trips", "air_vented_kg")
+"""Per-axle metrics taken from the engine when it has them (the pneumatic brake's)."""
+
+
+def sample_weights(time, end_time):
+    """Time each recorded sample stands for [s]: to the next sample, the last to the end."""
+    t = np.asarray(time, float)
+    if t.size == 0:
+        return t
+    return np.diff(np.append(t, max(float(end_time), t[-1])))
+
+
+def longest_run(mask, weights):
+    """Longest total weight of consecutive True samples."""
+    best = cur = 0.0
+    for m, w in zip(mask, weights):
+        cur = cur + w if m else 0.0
+        best = cur if cur > best else best
+    return best
+
+
+def count_rises(mask):
+    """Number of False -> True transitions (a run that starts True counts once)."""
+    m = np.asarray(mask, bool)
+    if m.size == 0:
+        return 0
+    return int(m[0]) + int(np.count_nonzero(m[1:] & ~m[:-1]))
+
+
+def run_metrics(result, available, reference, slide_threshold):
+    """Vehicle metrics (dict) and per-axle metrics (list of dicts) of one recorded run.
+
+    Parameters
+    ----------
+    result : VehicleResult
+        With its series (recorded).
+    available : ndarray (samples, axles)
+        Available mu (:func:`railslip.assessment.available.available_series`).
+    reference : ReferenceStop
+    slide_threshold : float
+        Slip ratio above which an axle slides [-].
+    """
+    m = result.metrics
+    ax = result.series["axles"]
+    n = result.axle_count
+    w = sample_weights(result.time, m["end_time_s"])
+    slip = ax["slip_ratio"]
+    used = ax["adhesion_coefficient"]
+    normal = ax["normal_force_N"]
+    state = ax.get("wsp_state")
+    axles = []
+    for i in range(n):
+        em = result.axle_metrics[i]
+        a = {"peak_slip_ratio": em["peak_slip_ratio"],
+             "wheel_lock_events": int(em["wheel_lock_events"])}
+        tw = w.sum()
+        a["rms_slip_ratio"] = float(np.sqrt(np.sum(w * slip[:, i] ** 2) / tw)) if tw > 0 \
+            else np.nan
+        a["slide_time_s"] = float(np.sum(w[slip[:, i] > slide_threshold]))
+        if state is not None:  # valve states recorded: vent = state 2
+            vent = state[:, i] == 2
+            a["longest_vent_s"] = longest_run(vent, w)
+            a["dump_cycles"] = count_rises(vent)
+        else:
+            a["longest_vent_s"] = np.nan
+            a["dump_cycles"] = np.nan
+        a["watchdog_trips"] = np.nan
+        a["air_vented_kg"] = np.nan
+        for key in ENGINE_AXLE:  # the engine's exact figures where it has them
+            if key in em:
+                a[key] = float(em[key])
+        den = np.sum(w * available[:, i])
+        a["adhesion_utilisation"] = float(np.sum(w * used[:, i]) / den) if den > 0 else np.nan
+        a["mean_mu_used"] = float(np.sum(w * used[:, i]) / tw) if tw > 0 else np.nan
+        a["mean_mu_available"] = float(den / tw) if tw > 0 else np.nan
+        axles.append(a)
+    d = m["braking_distance_m"]
+    v = {"stopped": bool(m["stopped"]), "stopping_distance_m": d,
+         "stopping_time_s": m["braking_time_s"],
+         "reference_distance_m": reference.distance, "reference_time_s": reference.time,
+         "distance_extension": d / reference.distance - 1.0 if reference.distance > 0
+         else np.nan}
+    den = np.sum(w[:, None] * available * normal)
+    v["adhesion_utilisation"] = float(np.sum(w[:, None] * used * normal) / den) if den > 0 \
+        else np.nan
+    v["peak_slip_ratio"] = max(a["peak_slip_ratio"] for a in axles)
+    v["rms_slip_ratio"] = max(a["rms_slip_ratio"] for a in axles)
+    for key in ("slide_time_s", "longest_vent_s"):
+        v[key] = max(a[key] for a in axles)
+    for key in ("wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg"):
+        v[key] = sum(a[key] for a in axles)
+    v["air_vented_kg"] = m.get("air_vented_kg", v["air_vented_kg"])
+    v["free_air_l"] = m.get("free_air_l", np.nan)
+    v["estimator_max_error_kmh"] = m["estimator_max_error_m_s"] * 3.6
+    v["mean_mu_used"] = float(np.mean([a["mean_mu_used"] for a in axles]))
+    v["mean_mu_available"] = float(np.mean([a["mean_mu_available"] for a in axles]))
+    return v, axles

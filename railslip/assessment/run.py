@@ -1,0 +1,213 @@
+"""Run an assessment: every scenario of a suite for every controller, on the vehicle
+engine's batch, with the series recorded for the metrics and the report."""
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .available import available_series
+from .criteria import evaluate, load_criteria
+from .metrics import AXLE_METRICS, VEHICLE_METRICS, run_metrics
+from .reference import mu_from_record, reference_stop
+from .suite import build_run, load_suite, load_vehicle_base
+
+REFERENCE_STEP = 0.05
+"""Step of the reference integration in an assessment [s] (explicit midpoint; against
+0.005 s it moves the built-in suite's reference distances by < 4e-4 relative)."""
+
+
+@dataclass
+class RunOutcome:
+    """One scenario run for one controller: the recorded result and its metrics."""
+
+    run: str
+    scenario: str
+    speed_kmh: float
+    controller: str
+    result: object
+    available: np.ndarray
+    reference: object
+    vehicle: dict
+    axles: list
+    checks: list = field(default_factory=list)
+
+    @property
+    def passed(self):
+        """False if a criterion failed, True if one passed and none failed, None if none
+        applied."""
+        states = [c["passed"] for c in self.checks if c["passed"] is not None]
+        if not states:
+            return None
+        return all(states)
+
+
+@dataclass
+class AssessmentResult:
+    """Outcome of :func:`assess`.
+
+    Attributes
+    ----------
+    outcomes : list of RunOutcome
+        Per run and controller, in suite order.
+    suite, criteria : the suite and the criteria used.
+    controllers : list of str
+    elapsed_s : float
+        Wall time of the runs and the metrics [s].
+    """
+
+    outcomes: list
+    suite: object
+    criteria: object
+    controllers: list
+    elapsed_s: float = 0.0
+
+    def table(self):
+        """One row per run, controller and axle, and a vehicle row (``axle`` = "vehicle"),
+        as a pandas DataFrame (the columns of ``assessment.csv``)."""
+        import pandas as pd
+
+        rows = []
+        for o in self.outcomes:
+            base = {"scenario": o.scenario, "run": o.run, "speed_kmh": o.speed_kmh,
+                    "controller": o.controller}
+            verdict = {True: "pass", False: "FAIL", None: "n/a"}[o.passed]
+            rows.append({**base, "axle": "vehicle", **{k: o.vehicle[k] for k in
+                                                      VEHICLE_METRICS},
+                         "passed": verdict,
+                         "failed_criteria": ";".join(c["criterion"] for c in o.checks
+                                                     if c["passed"] is False)})
+            for i, a in enumerate(o.axles):
+                rows.append({**base, "axle": f"axle{i + 1}", **{k: a[k] for k in AXLE_METRICS}})
+        cols = ["scenario", "run", "speed_kmh", "controller", "axle", *VEHICLE_METRICS,
+                "passed", "failed_criteria"]
+        return pd.DataFrame(rows).reindex(columns=cols)
+
+    def checks(self):
+        """Every criterion's outcome per run and controller (a DataFrame)."""
+        import pandas as pd
+
+        return pd.DataFrame([c for o in self.outcomes for c in o.checks])
+
+    def write(self, out_dir, report=True):
+        """Write ``assessment.csv``, ``criteria.csv`` and ``report.html`` into ``out_dir``."""
+        import os
+
+        from ..outputs import make_out_dir
+
+        make_out_dir(out_dir)
+        self.table().to_csv(os.path.join(out_dir, "assessment.csv"), index=False,
+                            float_format="%.6g")
+        self.checks().to_csv(os.path.join(out_dir, "criteria.csv"), index=False,
+                             float_format="%.6g")
+        if report:
+            from .report import write_report
+
+            write_report(self, os.path.join(out_dir, "report.html"))
+        return out_dir
+
+
+def plan(suite, vehicle_base, controllers, scenarios=()):
+    """The runs to make: a list of ``(run name, spec, speed, controller, VehicleScenario)``;
+    every run is built (and so checked) before anything runs."""
+    out = []
+    for run, spec, speed in suite.runs(scenarios):
+        for ctrl in controllers:
+            vs = build_run(spec, speed, suite.settings, vehicle_base, ctrl, suite.source)
+            out.append((run, spec, speed, ctrl, vs))
+    return out
+
+
+def _conditioned(vs):
+    return bool(getattr(vs.base.adhesion, "conditioned_by_track", False))
+
+
+def _batch(scenarios):
+    """Run vehicle scenarios (same axle count) in one compiled parallel call, recorded."""
+    from ..vehicle.layouts import AXLE_CHANNELS, VCHANNELS
+    from ..vehicle.simulation import VehicleResult, run_vehicle_inputs, vehicle_inputs
+
+    packed = [vehicle_inputs(s, record=True) for s in scenarios]
+    n = scenarios[0].vehicle.axle_count
+    rows_max = max(r for _, r in packed)
+    record = np.zeros((len(scenarios), rows_max, VCHANNELS.size + n * AXLE_CHANNELS.size))
+    rows = np.zeros(len(scenarios), dtype=np.int64)
+    metrics, axle_metrics = run_vehicle_inputs([p for p, _ in packed], n, record=record,
+                                               rows=rows)
+    return [VehicleResult.from_kernel(s, record[r, :rows[r]], metrics[r], axle_metrics[r])
+            for r, s in enumerate(scenarios)]
+
+
+def assess(vehicle=None, controllers=("conventional", "asmc"), suite=None, criteria=None,
+           scenarios=(), progress=None):
+    """Run the assessment suite for each controller on a vehicle.
+
+    Parameters
+    ----------
+    vehicle : str or dict, optional
+        A vehicle configuration file, or its dict (docs/vehicle.md); default the
+        built-in one (``railslip/assessment/data/vehicle.toml``).
+    controllers : sequence of str
+        Controller names: ``pi``, ``asmc`` (the paper's, bristle design), ``pi-beam``,
+        ``asmc-beam``..., or any registered controller type (``conventional``).
+    suite : str or Suite, optional
+        A suite TOML file or a loaded :class:`~railslip.assessment.suite.Suite`;
+        default the built-in suite.
+    criteria : str or Criteria, optional
+        A criteria TOML file or loaded criteria; default the built-in ones.
+    scenarios : sequence of str
+        Only these scenarios (names, or run names such as ``low-adhesion@160``).
+    progress : callable, optional
+        ``progress(done, total, label)`` after each scenario's batch.
+
+    Returns
+    -------
+    AssessmentResult
+    """
+    from .criteria import Criteria
+    from .suite import Suite
+
+    t0 = time.perf_counter()
+    suite = suite if isinstance(suite, Suite) else load_suite(suite)
+    criteria = criteria if isinstance(criteria, Criteria) else load_criteria(criteria)
+    base = vehicle if isinstance(vehicle, dict) else load_vehicle_base(vehicle)
+    controllers = list(dict.fromkeys(controllers))
+    if not controllers:
+        raise ValueError("--controller: give at least one controller")
+    planned = plan(suite, base, controllers, scenarios)
+    # the reference stop of each run (shared by controllers with the same brake cap),
+    # and a max_time from it
+    refs = {}
+    runs = []
+    for run, spec, speed, ctrl, vs in planned:
+        cap = tuple(vs.axle_values(i)["actuator"].max_torque
+                    for i in range(vs.vehicle.axle_count))
+        ref = None
+        if not _conditioned(vs):
+            key = (run, cap)
+            if key not in refs:
+                refs[key] = reference_stop(vs, dt=REFERENCE_STEP)
+            ref = refs[key]
+            vs = vs.replace(max_time=min(3600.0, suite.settings.max_time_factor * ref.time
+                                         + 20.0))
+        runs.append((run, spec, speed, ctrl, vs, ref))
+    groups = {}
+    for item in runs:
+        groups.setdefault(item[0], []).append(item)
+    outcomes = []
+    total = len(groups)
+    for done, (run, items) in enumerate(groups.items(), 1):
+        results = _batch([it[4] for it in items])
+        for (run_, spec, speed, ctrl, vs, ref), res in zip(items, results):
+            avail = available_series(res)
+            if ref is None:  # conditioned by the track: the run's own available adhesion
+                ref = reference_stop(vs, mu_available=mu_from_record(res, avail),
+                                     dt=REFERENCE_STEP)
+            veh, axles = run_metrics(res, avail, ref, suite.settings.slide_threshold)
+            o = RunOutcome(run, spec.name, speed, ctrl, res, avail, ref, veh, axles)
+            o.checks = evaluate(criteria, spec.name, run, ctrl, veh, axles)
+            outcomes.append(o)
+        if progress is not None:
+            progress(done, total, run)
+    return AssessmentResult(outcomes, suite, criteria, controllers,
+                            time.perf_counter() - t0)
