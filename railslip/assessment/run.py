@@ -138,32 +138,26 @@ def _batch(scenarios):
             for r, s in enumerate(scenarios)]
 
 
-def assess(vehicle=None, controllers=("conventional", "asmc"), suite=None, criteria=None,
-           scenarios=(), progress=None):
-    """Run the assessment suite for each controller on a vehicle.
+@dataclass
+class Prepared:
+    """An assessment built and checked, not yet run (:func:`prepare`)."""
 
-    Parameters
-    ----------
-    vehicle : str or dict, optional
-        A vehicle configuration file, or its dict (docs/vehicle.md); default the
-        built-in one (``railslip/assessment/data/vehicle.toml``).
-    controllers : sequence of str
-        Controller names: ``pi``, ``asmc`` (the paper's, bristle design), ``pi-beam``,
-        ``asmc-beam``..., or any registered controller type (``conventional``).
-    suite : str or Suite, optional
-        A suite TOML file or a loaded :class:`~railslip.assessment.suite.Suite`;
-        default the built-in suite.
-    criteria : str or Criteria, optional
-        A criteria TOML file or loaded criteria; default the built-in ones.
-    scenarios : sequence of str
-        Only these scenarios (names, or run names such as ``low-adhesion@160``).
-    progress : callable, optional
-        ``progress(done, total, label)`` after each scenario's batch.
+    suite: object
+    criteria: object
+    controllers: list
+    runs: list
+    started: float
 
-    Returns
-    -------
-    AssessmentResult
-    """
+    @property
+    def run_count(self):
+        return len({r[0] for r in self.runs})
+
+
+def prepare(vehicle=None, controllers=("conventional", "asmc"), suite=None, criteria=None,
+            scenarios=()):
+    """Load and check everything and build every run (with its reference stop); raises
+    :class:`~railslip.config.ConfigError` (or ``ValueError``) naming the field before
+    anything runs. Arguments as :func:`assess`."""
     from .criteria import Criteria
     from .suite import Suite
 
@@ -171,6 +165,8 @@ def assess(vehicle=None, controllers=("conventional", "asmc"), suite=None, crite
     suite = suite if isinstance(suite, Suite) else load_suite(suite)
     criteria = criteria if isinstance(criteria, Criteria) else load_criteria(criteria)
     base = vehicle if isinstance(vehicle, dict) else load_vehicle_base(vehicle)
+    if isinstance(controllers, str):
+        controllers = [controllers]
     controllers = list(dict.fromkeys(controllers))
     if not controllers:
         raise ValueError("--controller: give at least one controller")
@@ -191,8 +187,15 @@ def assess(vehicle=None, controllers=("conventional", "asmc"), suite=None, crite
             vs = vs.replace(max_time=min(3600.0, suite.settings.max_time_factor * ref.time
                                          + 20.0))
         runs.append((run, spec, speed, ctrl, vs, ref))
+    return Prepared(suite, criteria, controllers, runs, t0)
+
+
+def execute(prepared, progress=None):
+    """Run a :class:`Prepared` assessment: one parallel batch per scenario run (its
+    controllers), then the metrics and the criteria."""
+    suite, criteria = prepared.suite, prepared.criteria
     groups = {}
-    for item in runs:
+    for item in prepared.runs:
         groups.setdefault(item[0], []).append(item)
     outcomes = []
     total = len(groups)
@@ -209,5 +212,34 @@ def assess(vehicle=None, controllers=("conventional", "asmc"), suite=None, crite
             outcomes.append(o)
         if progress is not None:
             progress(done, total, run)
-    return AssessmentResult(outcomes, suite, criteria, controllers,
-                            time.perf_counter() - t0)
+    return AssessmentResult(outcomes, suite, criteria, prepared.controllers,
+                            time.perf_counter() - prepared.started)
+
+
+def assess(vehicle=None, controllers=("conventional", "asmc"), suite=None, criteria=None,
+           scenarios=(), progress=None):
+    """Run the assessment suite for each controller on a vehicle.
+
+    Parameters
+    ----------
+    vehicle : str or dict, optional
+        A vehicle configuration file, or its dict (docs/vehicle.md); default the
+        built-in one (``railslip/assessment/data/vehicle.toml``).
+    controllers : sequence of str
+        Controller names: ``pi``, ``asmc`` (the paper's, bristle design), ``pi-beam``,
+        ``asmc-beam``..., or any registered controller type (``conventional``).
+    suite : str or Suite, optional
+        A suite TOML file or a loaded :class:`~railslip.assessment.suite.Suite`;
+        default the built-in suite.
+    criteria : str or Criteria, optional
+        A criteria TOML file or loaded criteria; default the built-in ones.
+    scenarios : sequence of str
+        Only these scenarios (names, or run names such as ``low-adhesion@160``).
+    progress : callable, optional
+        ``progress(done, total, label)`` after each scenario run's batch.
+
+    Returns
+    -------
+    AssessmentResult
+    """
+    return execute(prepare(vehicle, controllers, suite, criteria, scenarios), progress)
