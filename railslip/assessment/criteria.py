@@ -23,8 +23,9 @@ from typing import List, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..config import ConfigError, _pydantic_message, read_toml
+from ..config import ConfigError, read_toml
 from .metrics import AXLE_METRICS, VEHICLE_METRICS
+from .suite import field_message
 
 
 class CriteriaError(ConfigError):
@@ -108,7 +109,7 @@ def criteria_from_dict(data, source="<dict>"):
     try:
         parsed = CriteriaFile(**data)
     except ValidationError as exc:
-        raise CriteriaError(f"{source}: {_pydantic_message(exc)}") from None
+        raise CriteriaError(f"{source}: {field_message(exc)}") from None
     return Criteria(tuple(parsed.criterion), source)
 
 

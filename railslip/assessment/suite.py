@@ -44,6 +44,16 @@ class SuiteError(ConfigError):
     """A suite file that cannot run; the message names the field."""
 
 
+def field_message(exc):
+    """A pydantic error as ``field: what is allowed``; a model check's message that
+    starts with a field name (``metric: ...``) is appended to the path."""
+    import re
+
+    msg = _pydantic_message(exc)
+    msg = re.sub(r"^(\S*?): Value error, ([a-z_]+): ", r"\1.\2: ", msg)
+    return msg.replace("Value error, ", "")
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
@@ -147,7 +157,7 @@ def suite_from_dict(data, source="<dict>"):
     try:
         parsed = SuiteFile(**data)
     except ValidationError as exc:
-        raise SuiteError(f"{source}: {_pydantic_message(exc)}") from None
+        raise SuiteError(f"{source}: {field_message(exc)}") from None
     return Suite(parsed.settings, tuple(parsed.scenario), source)
 
 

@@ -1,0 +1,276 @@
+"""railslip assess (issue 10): the reference stop, metrics, criteria, the suite and the CLI."""
+import math
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from railslip.assessment import (assess, closed_form_distance, load_criteria, load_suite,
+                                 reference_stop)
+from railslip.assessment.criteria import criteria_from_dict, evaluate
+from railslip.assessment.metrics import count_rises, longest_run, sample_weights
+from railslip.assessment.suite import build_run, load_vehicle_base, suite_from_dict
+from railslip.cli import main
+from railslip.units import GRAVITY
+
+CONTROLLER = "pi"  # runs on the existing EP actuator
+
+
+@pytest.fixture(scope="module")
+def suite():
+    return load_suite()
+
+
+@pytest.fixture(scope="module")
+def vehicle_base():
+    return load_vehicle_base()
+
+
+@pytest.fixture(scope="module")
+def full_run():
+    """Every built-in scenario run once (one controller, no report)."""
+    return assess(controllers=[CONTROLLER])
+
+
+def _vs(suite, base, run, controller=CONTROLLER):
+    name, spec, speed = next(r for r in suite.runs() if r[0] == run)
+    return build_run(spec, speed, suite.settings, base, controller)
+
+
+# ---------------------------------------------------------------- the reference stop
+@pytest.mark.parametrize("mu", [0.02, 0.05, 0.2])
+def test_reference_distance_matches_closed_form_on_constant_adhesion(suite, vehicle_base, mu):
+    vs = _vs(suite, vehicle_base, "low-adhesion@160")
+    n = vs.vehicle.axle_count
+    loads = sum(vs.axle_values(i)["static_load"] for i in range(n))
+    ref = reference_stop(vs, mu_available=lambda i, x, v, t: mu, torque_cap=[1e7] * n,
+                         dt=0.01)
+    exact = closed_form_distance(vs.vehicle.mass, loads, mu, vs.vehicle.running_resistance,
+                                 vs.base.initial_speed, vs.base.stop_speed)
+    assert not ref.capped
+    assert ref.distance == pytest.approx(exact, rel=1e-7)
+    # no running resistance: v0^2 / (2 mu g_eff), g_eff = N / M
+    no_res = vs.replace(vehicle=vs.vehicle.__class__(
+        mass=vs.vehicle.mass, running_resistance=0.0, axles=vs.vehicle.axles))
+    ref0 = reference_stop(no_res, mu_available=lambda i, x, v, t: mu, torque_cap=[1e7] * n)
+    g_eff = loads / vs.vehicle.mass
+    assert ref0.distance == pytest.approx(
+        (vs.base.initial_speed ** 2 - vs.base.stop_speed ** 2) / (2 * mu * g_eff), rel=1e-7)
+    assert g_eff == pytest.approx(GRAVITY, rel=1e-3)
+
+
+def test_reference_stop_respects_the_brake_cap(suite, vehicle_base):
+    vs = _vs(suite, vehicle_base, "dry-reference@160")
+    n = vs.vehicle.axle_count
+    free = reference_stop(vs, mu_available=lambda i, x, v, t: 0.5, torque_cap=[1e7] * n)
+    capped = reference_stop(vs, mu_available=lambda i, x, v, t: 0.5, torque_cap=[2000.0] * n)
+    assert capped.capped and not free.capped
+    # capped brake: (M + sum J/r^2) a = sum T/r + viscous + resistance, so about
+    # v0^2 / (2 a) with a < 2000 * 4 / 0.43 / M
+    a_max = 4 * 2000.0 / 0.43 / vs.vehicle.mass
+    assert capped.distance > vs.base.initial_speed ** 2 / (2 * a_max) * 0.8
+    assert capped.distance > 2 * free.distance
+
+
+def test_reference_uses_the_models_peak_at_the_mapped_level(suite, vehicle_base):
+    from railslip.assessment.available import peak_at
+
+    vs = _vs(suite, vehicle_base, "low-adhesion@120")
+    level = vs.base.rail_levels[vs.base.initial_rail]
+    # mu at the wheel: the peak at the mapping speed is the suite's 0.05
+    assert peak_at(vs.base.adhesion, 100 / 3.6, level) == pytest.approx(0.05, rel=1e-6)
+
+
+# ---------------------------------------------------------------- metric helpers
+def test_series_helpers():
+    w = sample_weights([0.0, 0.1, 0.2, 0.3], 0.35)
+    assert np.allclose(w, [0.1, 0.1, 0.1, 0.05])
+    mask = np.array([0, 1, 1, 0, 1, 1, 1, 0], bool)
+    assert count_rises(mask) == 2
+    assert count_rises(np.array([1, 1, 0, 1], bool)) == 2
+    assert longest_run(mask, np.full(8, 0.5)) == pytest.approx(1.5)
+    assert count_rises(np.zeros(5, bool)) == 0
+
+
+# ---------------------------------------------------------------- the suite
+def test_every_scenario_runs_with_finite_metrics(full_run, suite):
+    runs = {r[0] for r in suite.runs()}
+    assert {o.run for o in full_run.outcomes} == runs
+    for o in full_run.outcomes:
+        assert o.result.success, (o.run, o.result.message)
+        for key in ("stopping_distance_m", "reference_distance_m", "distance_extension",
+                    "adhesion_utilisation", "peak_slip_ratio", "rms_slip_ratio",
+                    "estimator_max_error_kmh", "mean_mu_used", "mean_mu_available"):
+            assert math.isfinite(o.vehicle[key]), (o.run, key)
+        assert 0.0 < o.vehicle["adhesion_utilisation"] <= 1.05, o.run
+        assert o.reference.distance > 0
+        # the ideal stop is a lower bound of the real one (within the reference's error)
+        assert o.vehicle["stopping_distance_m"] > 0.99 * o.reference.distance, o.run
+        for a in o.axles:
+            assert math.isfinite(a["adhesion_utilisation"]) and a["rms_slip_ratio"] >= 0
+    table = full_run.table()
+    n = full_run.outcomes[0].result.axle_count
+    assert len(table) == len(full_run.outcomes) * (n + 1)
+    assert set(table["axle"]) == {"vehicle"} | {f"axle{i + 1}" for i in range(n)}
+
+
+def test_dry_run_triggers_no_wsp(full_run, suite):
+    threshold = suite.settings.slide_threshold
+    for o in full_run.outcomes:
+        if o.scenario != "dry-reference":
+            continue
+        assert o.vehicle["wheel_lock_events"] == 0
+        assert o.vehicle["peak_slip_ratio"] < threshold
+        assert o.vehicle["slide_time_s"] == 0.0
+        dumps = o.vehicle["dump_cycles"]
+        assert (isinstance(dumps, float) and math.isnan(dumps)) or dumps == 0
+
+
+def test_recovery_trailing_axles_see_more_adhesion(full_run):
+    o = next(o for o in full_run.outcomes if o.scenario == "recovery")
+    avail = [a["mean_mu_available"] for a in o.axles]
+    assert avail[-1] > avail[0]
+
+
+def test_scenario_filter_and_unknown_name(suite):
+    assert [r[0] for r in suite.runs(["low-adhesion"])] == ["low-adhesion@160",
+                                                            "low-adhesion@120"]
+    assert [r[0] for r in suite.runs(["low-adhesion@120"])] == ["low-adhesion@120"]
+    with pytest.raises(ValueError, match="--scenario: no scenario 'nope'"):
+        suite.runs(["nope"])
+
+
+@pytest.mark.parametrize("data, message", [
+    ({}, "scenario: required"),
+    ({"scenario": [{"name": "a", "speeds_kmh": [100.0], "mu": 0.05, "level": 1.0}]},
+     "give one of mu, level or rail"),
+    ({"scenario": [{"name": "a", "speeds_kmh": [1.0], "mu": 0.05}]}, "speeds_kmh"),
+    ({"scenario": [{"name": "a", "speeds_kmh": [100.0], "mu": -1.0}]}, "scenario[0].mu"),
+    ({"scenario": [{"name": "a", "speeds_kmh": [100.0], "colour": 1}]},
+     "scenario[0].colour: unknown field"),
+    ({"scenario": [{"name": "a", "speeds_kmh": [100.0]}, {"name": "a", "speeds_kmh": [90.0]}]},
+     "given twice"),
+])
+def test_bad_suites_name_the_field(data, message):
+    with pytest.raises(ValueError) as exc:
+        suite_from_dict(data, "s.toml")
+    assert message in str(exc.value) and str(exc.value).startswith("s.toml")
+
+
+# ---------------------------------------------------------------- criteria
+def test_criteria_pass_fail_and_not_applicable():
+    crit = criteria_from_dict({"criterion": [
+        {"id": "util", "metric": "adhesion_utilisation", "scenarios": ["low-*"], "min": 0.85},
+        {"id": "locks", "metric": "wheel_lock_events", "scope": "axles", "max": 0},
+        {"id": "dumps", "metric": "dump_cycles", "scope": "axles", "max": 3},
+        {"id": "only-asmc", "metric": "distance_extension", "max": 0.1,
+         "controllers": ["asmc"]}]})
+    axles = [{"wheel_lock_events": 0, "dump_cycles": float("nan")},
+             {"wheel_lock_events": 2, "dump_cycles": float("nan")}]
+    out = {c["criterion"]: c for c in evaluate(crit, "low-adhesion", "low-adhesion@160", "pi",
+                                               {"adhesion_utilisation": 0.9}, axles)}
+    assert out["util"]["passed"] is True
+    assert out["locks"]["passed"] is False and out["locks"]["value"] == 2
+    assert out["dumps"]["passed"] is None  # no valves: n/a
+    assert "only-asmc" not in out
+    out = {c["criterion"]: c for c in evaluate(crit, "low-adhesion", "r", "asmc",
+                                               {"adhesion_utilisation": 0.8,
+                                                "distance_extension": 0.05},
+                                               [{"wheel_lock_events": 0, "dump_cycles": 1}])}
+    assert out["util"]["passed"] is False and out["only-asmc"]["passed"] is True
+    assert out["dumps"]["passed"] is True
+    out = evaluate(crit, "dry-reference", "r", "pi", {"adhesion_utilisation": 0.1}, axles)
+    assert "util" not in {c["criterion"] for c in out}
+
+
+def test_built_in_criteria_cover_the_issue():
+    crit = {c.id: c for c in load_criteria().items}
+    util = crit["utilisation-low-adhesion"]
+    assert util.min == 0.85 and "UNVERIFIED" in util.provenance
+    assert all(c.provenance for c in crit.values())
+    for cid in ("no-lock", "dry-no-wsp-activation", "dry-matches-calculated-stop",
+                "reference-speed-error", "patchy-valve-cycles", "watchdog-releases"):
+        assert cid in crit
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"criterion": [{"id": "x", "metric": "nope", "max": 1}]}, "criterion[0].metric"),
+    ({"criterion": [{"id": "x", "metric": "dump_cycles", "scope": "axles"}]},
+     "give min and/or max"),
+    ({"criterion": [{"id": "x", "metric": "adhesion_utilisation", "min": 2, "max": 1}]},
+     "is above max"),
+    ({"criterion": [{"id": "x", "metric": "air_vented_kg", "max": 1, "scope": "bogie"}]},
+     "criterion[0].scope"),
+])
+def test_bad_criteria_name_the_field(data, message):
+    with pytest.raises(ValueError) as exc:
+        criteria_from_dict(data, "c.toml")
+    assert message in str(exc.value)
+
+
+# ---------------------------------------------------------------- the command
+def _cli(args):
+    return CliRunner().invoke(main, args)
+
+
+def test_cli_writes_the_csv_and_the_report(tmp_path):
+    out = tmp_path / "out"
+    res = _cli(["assess", "--controller", CONTROLLER, "--controller", "asmc", "--scenario",
+                "dry-reference@120", "--scenario", "step-up", "--out", str(out)])
+    assert res.exit_code in (0, 1), res.output  # 1: a criterion failed
+    assert "dry-reference@120" in res.output and "step-up@160" in res.output
+    df = pd.read_csv(out / "assessment.csv")
+    assert set(df["run"]) == {"dry-reference@120", "step-up@160"}
+    assert set(df["controller"]) == {CONTROLLER, "asmc"}
+    assert len(df) == 2 * 2 * 5  # runs x controllers x (4 axles + the vehicle)
+    vehicle = df[df["axle"] == "vehicle"]
+    assert vehicle["passed"].isin(["pass", "FAIL", "n/a"]).all()
+    assert (res.exit_code == 1) == (vehicle["passed"] == "FAIL").any()
+    checks = pd.read_csv(out / "criteria.csv")
+    assert {"criterion", "value", "passed"} <= set(checks.columns)
+    html = (out / "report.html").read_text()
+    assert html.count('class="scenario"') == 2 and "data:image/png;base64," in html
+    assert "http://" not in html and "https://" not in html
+
+
+@pytest.mark.parametrize("content, flag, message", [
+    ('[[criterion]]\nid = "x"\nmetric = "nope"\nmax = 1\n', "--criteria", "criterion[0].metric"),
+    ("[[criterion]\n", "--criteria", "TOML syntax error"),
+    ('[[scenario]]\nname = "a"\nspeeds_kmh = [100.0]\nmu = 5.0\n', "--suite", "scenario[0].mu"),
+    ('[[scenario]]\nname = "a"\nspeeds_kmh = [100.0]\nrail = "ice"\n', "--suite",
+     "no rail condition 'ice'"),
+])
+def test_bad_files_exit_2_and_write_nothing(tmp_path, content, flag, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(content)
+    out = tmp_path / "out"
+    res = _cli(["assess", "--controller", CONTROLLER, flag, str(path), "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    line = res.output.strip().splitlines()[-1]
+    assert line.startswith("error: ") and message in line and "Traceback" not in res.output
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--controller", "nope"], "--controller: unknown controller 'nope'"),
+    (["--controller", CONTROLLER, "--scenario", "nope"], "--scenario: no scenario 'nope'"),
+    (["--controller", CONTROLLER, "--vehicle", "missing.toml"], "cannot read"),
+    ([], "--controller: required"),
+])
+def test_bad_options_exit_2_and_write_nothing(tmp_path, args, message):
+    out = tmp_path / "out"
+    res = _cli(["assess", *args, "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    assert message in res.output and "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_python_api_writes(tmp_path, suite):
+    res = assess(controllers=[CONTROLLER], scenarios=["dry-reference@120"])
+    df = res.table()
+    assert list(df["axle"]) == ["vehicle", "axle1", "axle2", "axle3", "axle4"]
+    res.write(tmp_path / "api", report=False)
+    assert os.path.exists(tmp_path / "api" / "assessment.csv")
+    assert not os.path.exists(tmp_path / "api" / "report.html")
