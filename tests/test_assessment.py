@@ -15,7 +15,7 @@ from railslip.assessment.suite import build_run, load_vehicle_base, suite_from_d
 from railslip.cli import main
 from railslip.units import GRAVITY
 
-CONTROLLER = "pi"  # runs on the existing EP actuator
+CONTROLLER = "conventional"  # the industry's baseline WSP (railslip.controllers.conventional)
 
 
 @pytest.fixture(scope="module")
@@ -118,14 +118,38 @@ def test_every_scenario_runs_with_finite_metrics(full_run, suite):
 
 def test_dry_run_triggers_no_wsp(full_run, suite):
     threshold = suite.settings.slide_threshold
-    for o in full_run.outcomes:
-        if o.scenario != "dry-reference":
-            continue
+    dry = [o for o in full_run.outcomes if o.scenario == "dry-reference"]
+    assert len(dry) == 2
+    for o in dry:
         assert o.vehicle["wheel_lock_events"] == 0
         assert o.vehicle["peak_slip_ratio"] < threshold
-        assert o.vehicle["slide_time_s"] == 0.0
-        dumps = o.vehicle["dump_cycles"]
-        assert (isinstance(dumps, float) and math.isnan(dumps)) or dumps == 0
+        for a in o.axles:  # the valves never vent: no dump cycle, no air
+            assert a["dump_cycles"] == 0 and a["longest_vent_s"] == 0
+            assert a["air_vented_kg"] == 0 and a["watchdog_trips"] == 0
+        assert o.vehicle["free_air_l"] == 0
+        checks = {c["criterion"]: c["passed"] for c in o.checks}
+        assert checks["dry-no-wsp-activation"] is True
+        assert checks["dry-slip-below-threshold"] is True
+    # on low adhesion the same controller does vent, and spends air
+    low = next(o for o in full_run.outcomes if o.run == "low-adhesion@120")
+    assert low.vehicle["dump_cycles"] > 0 and low.vehicle["air_vented_kg"] > 0
+
+
+def test_stuck_dump_valve_the_watchdog_releases(full_run):
+    o = next(o for o in full_run.outcomes if o.scenario == "faults-stuck-dump")
+    axle2 = o.axles[1]
+    assert axle2["watchdog_trips"] >= 1
+    assert axle2["longest_vent_s"] <= 7.0 + 0.01  # the watchdog's limit
+    assert {c["criterion"]: c["passed"] for c in o.checks}["watchdog-releases"] is True
+
+
+def test_valve_metrics_not_applicable_without_valves(suite, vehicle_base):
+    base = {k: v for k, v in vehicle_base.items()}
+    base["vehicle"] = {**base["vehicle"], "actuator": "ep"}
+    res = assess(vehicle=base, controllers=["pi"], scenarios=["dry-reference@120"])
+    o = res.outcomes[0]
+    assert all(math.isnan(a["dump_cycles"]) and math.isnan(a["air_vented_kg"]) for a in o.axles)
+    assert {c["criterion"]: c["passed"] for c in o.checks}["dry-no-wsp-activation"] is None
 
 
 def test_recovery_trailing_axles_see_more_adhesion(full_run):
@@ -268,7 +292,7 @@ def test_bad_options_exit_2_and_write_nothing(tmp_path, args, message):
 
 
 def test_python_api_writes(tmp_path, suite):
-    res = assess(controllers=[CONTROLLER], scenarios=["dry-reference@120"])
+    res = assess(controllers=["pi"], scenarios=["dry-reference@120"])
     df = res.table()
     assert list(df["axle"]) == ["vehicle", "axle1", "axle2", "axle3", "axle4"]
     res.write(tmp_path / "api", report=False)

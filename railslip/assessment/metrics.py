@@ -28,6 +28,17 @@ ENGINE_AXLE = ("rms_slip_ratio", "slide_time_s", "longest_vent_s", "dump_cycles"
 """Per-axle metrics taken from the engine when it has them (the pneumatic brake's)."""
 
 
+VALVE_METRICS = ("longest_vent_s", "dump_cycles", "watchdog_trips", "air_vented_kg")
+"""Metrics of the WSP valves: n/a (NaN) on an axle without them."""
+
+
+def has_valves(vs, i):
+    """Whether axle ``i`` has WSP valves: a pneumatic cylinder, or a controller that
+    drives valves (the conventional WSP, which also runs on the EP actuator)."""
+    kind = vs.axle_values(i).get("actuator_kind", "ep")
+    return kind == "pneumatic" or bool(getattr(vs.base.controller, "drives_valves", False))
+
+
 def sample_weights(time, end_time):
     """Time each recorded sample stands for [s]: to the next sample, the last to the end."""
     t = np.asarray(time, float)
@@ -95,6 +106,9 @@ def run_metrics(result, available, reference, slide_threshold):
         for key in ENGINE_AXLE:  # the engine's exact figures where it has them
             if key in em:
                 a[key] = float(em[key])
+        if not has_valves(result.scenario, i):
+            for key in VALVE_METRICS:  # no valves on this axle: not applicable
+                a[key] = np.nan
         den = np.sum(w * available[:, i])
         a["adhesion_utilisation"] = float(np.sum(w * used[:, i]) / den) if den > 0 else np.nan
         a["mean_mu_used"] = float(np.sum(w * used[:, i]) / tw) if tw > 0 else np.nan
@@ -115,8 +129,9 @@ def run_metrics(result, available, reference, slide_threshold):
         v[key] = max(a[key] for a in axles)
     for key in ("wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg"):
         v[key] = sum(a[key] for a in axles)
-    v["air_vented_kg"] = m.get("air_vented_kg", v["air_vented_kg"])
-    v["free_air_l"] = m.get("free_air_l", np.nan)
+    valves = any(has_valves(result.scenario, i) for i in range(n))
+    v["air_vented_kg"] = m.get("air_vented_kg", v["air_vented_kg"]) if valves else np.nan
+    v["free_air_l"] = m.get("free_air_l", np.nan) if valves else np.nan
     v["estimator_max_error_kmh"] = m["estimator_max_error_m_s"] * 3.6
     v["mean_mu_used"] = float(np.mean([a["mean_mu_used"] for a in axles]))
     v["mean_mu_available"] = float(np.mean([a["mean_mu_available"] for a in axles]))

@@ -118,6 +118,15 @@ def plan(suite, vehicle_base, controllers, scenarios=()):
     return out
 
 
+def torque_cap(vs):
+    """The brake demand cap per axle [N m]: the axle's maximum torque times the
+    controller's brake demand (``demand``, the conventional WSP's full-service fraction;
+    1 for a slip controller, which may ask for all of it)."""
+    frac = float(getattr(vs.base.controller, "demand", 1.0))
+    return tuple(frac * vs.axle_values(i)["actuator"].max_torque
+                 for i in range(vs.vehicle.axle_count))
+
+
 def _conditioned(vs):
     return bool(getattr(vs.base.adhesion, "conditioned_by_track", False))
 
@@ -176,13 +185,12 @@ def prepare(vehicle=None, controllers=("conventional", "asmc"), suite=None, crit
     refs = {}
     runs = []
     for run, spec, speed, ctrl, vs in planned:
-        cap = tuple(vs.axle_values(i)["actuator"].max_torque
-                    for i in range(vs.vehicle.axle_count))
+        cap = torque_cap(vs)
         ref = None
         if not _conditioned(vs):
             key = (run, cap)
             if key not in refs:
-                refs[key] = reference_stop(vs, dt=REFERENCE_STEP)
+                refs[key] = reference_stop(vs, dt=REFERENCE_STEP, torque_cap=cap)
             ref = refs[key]
             vs = vs.replace(max_time=min(3600.0, suite.settings.max_time_factor * ref.time
                                          + 20.0))
@@ -205,7 +213,7 @@ def execute(prepared, progress=None):
             avail = available_series(res)
             if ref is None:  # conditioned by the track: the run's own available adhesion
                 ref = reference_stop(vs, mu_available=mu_from_record(res, avail),
-                                     dt=REFERENCE_STEP)
+                                     dt=REFERENCE_STEP, torque_cap=torque_cap(vs))
             veh, axles = run_metrics(res, avail, ref, suite.settings.slide_threshold)
             o = RunOutcome(run, spec.name, speed, ctrl, res, avail, ref, veh, axles)
             o.checks = evaluate(criteria, spec.name, run, ctrl, veh, axles)
