@@ -75,7 +75,10 @@ def figure_png(outcomes):
     rows = len(outcomes)
     has_valves = any("wsp_state" in o.result.series["axles"] for o in outcomes)
     cols = 5 if has_valves else 4
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.5 * rows + 0.4), squeeze=False)
+    from matplotlib.ticker import MaxNLocator
+
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.5 * rows + 0.4), squeeze=False,
+                             sharex=True)
     for r, o in enumerate(outcomes):
         res = o.result
         s = res.series
@@ -107,12 +110,14 @@ def figure_png(outcomes):
                 ax[2].plot(t, a["brake_torque_Nm"][k, i] / 1e3, color=colors[i], lw=0.7)
             ax[2].set_ylabel("brake torque [kN m] (EP)")
         c = 3
+        valve_ax = ax[3] if has_valves else None
         if has_valves:
             if "wsp_state" in a:
                 for i in range(n):
                     ax[3].step(t, a["wsp_state"][k, i] + 0.08 * i, where="post",
                                color=colors[i], lw=0.7)
                 ax[3].set_yticks([0, 1, 2, 3], ["apply", "hold", "vent", "lockout"])
+                ax[3].set_ylim(-0.2, 3.5)
                 ax[3].set_ylabel("WSP valve state")
             else:
                 ax[3].text(0.5, 0.5, "no valves (EP actuator)", ha="center", va="center",
@@ -127,6 +132,9 @@ def figure_png(outcomes):
             x.grid(alpha=0.3)
             x.tick_params(labelsize=7)
             x.yaxis.label.set_size(8)
+            if x is not valve_ax:
+                x.yaxis.set_major_locator(MaxNLocator(4))
+            x.xaxis.set_major_locator(MaxNLocator(5))
         if r == rows - 1:
             for x in ax:
                 x.set_xlabel("time [s]", fontsize=8)
