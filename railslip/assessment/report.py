@@ -1,8 +1,10 @@
 """The self-contained HTML report of an assessment (``report.html``).
 
 Built with the standard library (``html.escape``; no template engine, so the base
-install needs nothing more) and matplotlib for the figures, which are inlined as
-base64 PNG (``data:`` URLs): the file opens anywhere, offline, with no external URL.
+install needs nothing more), figures included: they are SVG written by
+:mod:`railslip.assessment.svg` (matplotlib took about a second per figure here) and
+inlined as base64 ``data:`` URLs, so the file opens anywhere, offline, with no
+external URL.
 Per scenario run, one figure: a row per controller, columns speeds (true, estimated,
 wheels), slip ratios, brake cylinder pressure (or the EP actuator's torque), the WSP
 valve state (when the brake has valves), and the used against the available adhesion.
@@ -65,86 +67,57 @@ def _thin(n):
     return slice(None, None, step)
 
 
-def figure_png(outcomes):
-    """One PNG (bytes) for the outcomes of one scenario run (a row per controller)."""
-    import matplotlib
+def figure_svg_text(outcomes):
+    """The SVG figure (text) of one scenario run: a row per controller (module docstring)."""
+    from .svg import AXLE_COLORS, Panel, figure_svg
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows = len(outcomes)
-    has_valves = any("wsp_state" in o.result.series["axles"] for o in outcomes)
-    cols = 5 if has_valves else 4
-    from matplotlib.ticker import MaxNLocator
-
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.5 * rows + 0.4), squeeze=False,
-                             sharex=True)
+    has_valves = any("wsp_state" in o.result.series["axles"]
+                     and np.any(o.result.series["axles"]["wsp_state"] != 0) for o in outcomes)
+    grid = []
+    t_end = 0.0
     for r, o in enumerate(outcomes):
         res = o.result
         s = res.series
         a = s["axles"]
         k = _thin(len(s["time_s"]))
         t = s["time_s"][k]
+        t_end = max(t_end, float(s["time_s"][-1]) if len(t) else 0.0)
         n = res.axle_count
-        colors = plt.cm.viridis(np.linspace(0, 0.85, n))
+        col = [AXLE_COLORS[i % len(AXLE_COLORS)] for i in range(n)]
         radius = [res.scenario.axle_values(i)["wheel_radius"] for i in range(n)]
-        ax = axes[r]
-        ax[0].plot(t, s["speed_m_s"][k] * 3.6, "k", lw=1.6, label="true")
-        ax[0].plot(t, s["speed_estimate_m_s"][k] * 3.6, "r--", lw=1.1, label="estimate")
+        last = r == len(outcomes) - 1
+        xl = "time [s]" if last else ""
+        speed = Panel(f"{o.controller}: speed [km/h]", xl)
         for i in range(n):
-            ax[0].plot(t, a["wheel_speed_rad_s"][k, i] * radius[i] * 3.6, color=colors[i],
-                       lw=0.6)
-        ax[0].set_ylabel(f"{o.controller}\nspeed [km/h]")
-        ax[0].legend(fontsize=7, loc="upper right")
+            speed.line(t, a["wheel_speed_rad_s"][k, i] * radius[i] * 3.6, col[i], 0.6)
+        speed.line(t, s["speed_m_s"][k] * 3.6, "#000", 1.6, label="true")
+        speed.line(t, s["speed_estimate_m_s"][k] * 3.6, "#d62728", 1.1, "4,2",
+                   label="estimate")
+        slip = Panel("slip ratio [-]", xl, ylim=(-0.02, 1.02))
         for i in range(n):
-            ax[1].plot(t, a["slip_ratio"][k, i], color=colors[i], lw=0.7, label=f"axle {i + 1}")
-        ax[1].set_ylabel("slip ratio [-]")
-        ax[1].set_ylim(-0.02, 1.02)
-        ax[1].legend(fontsize=6, loc="upper right", ncol=2)
-        if "cylinder_pressure_Pa" in a:
-            for i in range(n):
-                ax[2].plot(t, a["cylinder_pressure_Pa"][k, i] / 1e5, color=colors[i], lw=0.7)
-            ax[2].set_ylabel("cylinder pressure [bar]")
-        else:
-            for i in range(n):
-                ax[2].plot(t, a["brake_torque_Nm"][k, i] / 1e3, color=colors[i], lw=0.7)
-            ax[2].set_ylabel("brake torque [kN m] (EP)")
-        c = 3
-        valve_ax = ax[3] if has_valves else None
+            slip.line(t, a["slip_ratio"][k, i], col[i], 0.7, label=f"axle {i + 1}")
+        pneumatic = "cylinder_pressure_Pa" in a and np.any(a["cylinder_pressure_Pa"] != 0)
+        brake = Panel("cylinder pressure [bar]" if pneumatic else "brake torque [kN m] (EP)", xl)
+        for i in range(n):
+            brake.line(t, a["cylinder_pressure_Pa"][k, i] / 1e5 if pneumatic
+                       else a["brake_torque_Nm"][k, i] / 1e3, col[i], 0.7)
+        row = [speed, slip, brake]
         if has_valves:
-            if "wsp_state" in a:
+            valve = Panel("WSP valve state", xl, ylim=(-0.3, 3.5),
+                          yticks=[(0, "apply"), (1, "hold"), (2, "vent"), (3, "lockout")])
+            if "wsp_state" in a and np.any(a["wsp_state"] != 0):
                 for i in range(n):
-                    ax[3].step(t, a["wsp_state"][k, i] + 0.08 * i, where="post",
-                               color=colors[i], lw=0.7)
-                ax[3].set_yticks([0, 1, 2, 3], ["apply", "hold", "vent", "lockout"])
-                ax[3].set_ylim(-0.2, 3.5)
-                ax[3].set_ylabel("WSP valve state")
+                    valve.line(t, a["wsp_state"][k, i] + 0.06 * i, col[i], 0.7, step=True)
             else:
-                ax[3].text(0.5, 0.5, "no valves (EP actuator)", ha="center", va="center",
-                           transform=ax[3].transAxes, fontsize=8)
-                ax[3].set_yticks([])
-            c = 4
+                valve.note = "never left apply"
+            row.append(valve)
+        mu = Panel("mu used (solid), available (dotted)", xl)
         for i in range(n):
-            ax[c].plot(t, a["adhesion_coefficient"][k, i], color=colors[i], lw=0.6)
-            ax[c].plot(t, o.available[k, i], color=colors[i], lw=1.0, ls=":")
-        ax[c].set_ylabel("mu used (-), available (:)")
-        for x in ax:
-            x.grid(alpha=0.3)
-            x.tick_params(labelsize=7)
-            x.yaxis.label.set_size(8)
-            if x is not valve_ax:
-                x.yaxis.set_major_locator(MaxNLocator(4))
-            x.xaxis.set_major_locator(MaxNLocator(5))
-        if r == rows - 1:
-            for x in ax:
-                x.set_xlabel("time [s]", fontsize=8)
-    fig.suptitle(outcomes[0].run, fontsize=11)
-    fig.subplots_adjust(left=0.06, right=0.99, top=1 - 0.45 / (2.5 * rows + 0.4),
-                        bottom=0.5 / (2.5 * rows + 0.4) + 0.02, wspace=0.32, hspace=0.25)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=72)
-    plt.close(fig)
-    return buf.getvalue()
+            mu.line(t, a["adhesion_coefficient"][k, i], col[i], 0.7)
+            mu.line(t, o.available[k, i], col[i], 1.1, "2,2")
+        row.append(mu)
+        grid.append(row)
+    return figure_svg(grid, outcomes[0].run, (0.0, t_end))
 
 
 def _summary_table(result):
@@ -210,9 +183,9 @@ def _run_section(run, outcomes, suite):
                              f'{html.escape(c["bound"])}</td><td>{_fmt(c["value"])}</td>'
                              f'<td class="l">{_mark(c["passed"])}</td></tr>')
             parts.append("</table>")
-    png = base64.b64encode(figure_png(outcomes)).decode("ascii")
+    svg = base64.b64encode(figure_svg_text(outcomes).encode("utf-8")).decode("ascii")
     parts.append(f'<img class="fig" alt="figures of {html.escape(run)}" '
-                 f'src="data:image/png;base64,{png}">')
+                 f'src="data:image/svg+xml;base64,{svg}">')
     parts.append("</section>")
     return "\n".join(parts)
 

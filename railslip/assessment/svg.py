@@ -1,0 +1,150 @@
+"""A small SVG line-chart writer for the report's figures (standard library only).
+
+matplotlib takes about a second per multi-panel figure on this machine, most of it
+laying out tick labels; the report needs one figure per scenario run, so its figures
+are written directly as SVG: a grid of panels, each with a frame, "nice" ticks, a
+grid, polylines and a legend. The SVG has explicit ``width``/``height`` so that an
+``<img>`` holding it as a ``data:`` URL has a natural size.
+"""
+import html
+import math
+
+import numpy as np
+
+AXLE_COLORS = ("#440154", "#31688e", "#35b779", "#b5de2b", "#fde725", "#21918c",
+               "#3b528b", "#5ec962")
+"""Line colours, one per axle (viridis samples)."""
+
+
+def nice_ticks(lo, hi, count=5):
+    """Round tick values covering ``[lo, hi]`` (about ``count`` of them)."""
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return [0.0, 1.0]
+    if hi <= lo:
+        hi = lo + (abs(lo) if lo else 1.0)
+    raw = (hi - lo) / max(count - 1, 1)
+    mag = 10 ** math.floor(math.log10(raw))
+    step = next(m * mag for m in (1, 2, 2.5, 5, 10) if m * mag >= raw)
+    start = math.floor(lo / step + 1e-9) * step
+    ticks = []
+    x = start
+    while x <= hi + step * 1e-6:
+        ticks.append(round(x, 12))
+        x += step
+    if ticks[-1] < hi:
+        ticks.append(ticks[-1] + step)
+    return ticks
+
+
+def _label(v):
+    return f"{v:g}" if abs(v) < 1e4 else f"{v:.0e}"
+
+
+class Panel:
+    """One chart: lines in data coordinates, drawn into a box of the figure."""
+
+    def __init__(self, ylabel="", xlabel="", ylim=None, yticks=None):
+        self.ylabel, self.xlabel = ylabel, xlabel
+        self.ylim, self.yticks = ylim, yticks
+        self.lines = []
+        self.legend = []
+        self.note = None
+
+    def line(self, x, y, color="#000", width=1.0, dash=None, label=None, step=False):
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        if step and x.size > 1:  # post steps
+            x = np.repeat(x, 2)[1:]
+            y = np.repeat(y, 2)[:-1]
+        self.lines.append((x, y, color, width, dash))
+        if label:
+            self.legend.append((label, color, dash))
+
+    def render(self, x0, y0, w, h, xlim):
+        out = []
+        ys = [ln[1][np.isfinite(ln[1])] for ln in self.lines]
+        ys = np.concatenate(ys) if ys else np.zeros(0)
+        if self.ylim is not None:
+            lo, hi = self.ylim
+        elif ys.size:
+            lo, hi = float(ys.min()), float(ys.max())
+            pad = 0.05 * (hi - lo or abs(hi) or 1.0)
+            lo, hi = lo - pad, hi + pad
+        else:
+            lo, hi = 0.0, 1.0
+        yt = self.yticks or [(t, _label(t)) for t in nice_ticks(lo, hi, 5)]
+        xt = nice_ticks(xlim[0], xlim[1], 6)
+        xlo, xhi = xlim[0], max(xt[-1], xlim[1])
+
+        def px(x):
+            return x0 + (np.asarray(x) - xlo) / (xhi - xlo or 1.0) * w
+
+        def py(y):
+            return y0 + h - (np.asarray(y) - lo) / (hi - lo or 1.0) * h
+
+        out.append(f'<rect x="{x0:.1f}" y="{y0:.1f}" width="{w:.1f}" height="{h:.1f}" '
+                   f'fill="#fff" stroke="#999" stroke-width="0.8"/>')
+        for v, text in yt:
+            if lo - 1e-12 <= v <= hi + 1e-12:
+                yy = float(py(v))
+                out.append(f'<line x1="{x0:.1f}" x2="{x0 + w:.1f}" y1="{yy:.1f}" y2="{yy:.1f}" '
+                           f'stroke="#e4e4e4" stroke-width="0.6"/>')
+                out.append(f'<text x="{x0 - 4:.1f}" y="{yy + 3:.1f}" text-anchor="end">'
+                           f'{html.escape(text)}</text>')
+        for v in xt:
+            if xlo <= v <= xhi:
+                xx = float(px(v))
+                out.append(f'<line x1="{xx:.1f}" x2="{xx:.1f}" y1="{y0:.1f}" y2="{y0 + h:.1f}" '
+                           f'stroke="#e4e4e4" stroke-width="0.6"/>')
+                out.append(f'<text x="{xx:.1f}" y="{y0 + h + 11:.1f}" text-anchor="middle">'
+                           f'{_label(v)}</text>')
+        out.append(f'<clipPath id="c{int(x0)}_{int(y0)}"><rect x="{x0:.1f}" y="{y0:.1f}" '
+                   f'width="{w:.1f}" height="{h:.1f}"/></clipPath>')
+        out.append(f'<g clip-path="url(#c{int(x0)}_{int(y0)})">')
+        for x, y, color, width, dash in self.lines:
+            ok = np.isfinite(x) & np.isfinite(y)
+            if not ok.any():
+                continue
+            pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(px(x[ok]), py(y[ok])))
+            d = f' stroke-dasharray="{dash}"' if dash else ""
+            out.append(f'<polyline points="{pts}" fill="none" stroke="{color}" '
+                       f'stroke-width="{width}"{d}/>')
+        out.append("</g>")
+        if self.note:
+            out.append(f'<text x="{x0 + w / 2:.1f}" y="{y0 + h / 2:.1f}" text-anchor="middle" '
+                       f'fill="#666">{html.escape(self.note)}</text>')
+        out.append(f'<text transform="translate({x0 - 34:.1f},{y0 + h / 2:.1f}) rotate(-90)" '
+                   f'text-anchor="middle">{html.escape(self.ylabel)}</text>')
+        if self.xlabel:
+            out.append(f'<text x="{x0 + w / 2:.1f}" y="{y0 + h + 24:.1f}" text-anchor="middle">'
+                       f'{html.escape(self.xlabel)}</text>')
+        for k, (label, color, dash) in enumerate(self.legend):
+            ly = y0 + 10 + 11 * k
+            d = f' stroke-dasharray="{dash}"' if dash else ""
+            out.append(f'<line x1="{x0 + w - 70:.1f}" x2="{x0 + w - 56:.1f}" y1="{ly:.1f}" '
+                       f'y2="{ly:.1f}" stroke="{color}" stroke-width="1.5"{d}/>')
+            out.append(f'<text x="{x0 + w - 52:.1f}" y="{ly + 3:.1f}">{html.escape(label)}'
+                       f'</text>')
+        return "\n".join(out)
+
+
+def figure_svg(grid, title, xlim, cell=(250, 150)):
+    """An SVG (text) of a grid (rows of :class:`Panel`) sharing the x range ``xlim``."""
+    rows = len(grid)
+    cols = max(len(r) for r in grid)
+    left, top, gap_x, gap_y = 52, 30, 56, 36
+    w, h = cell
+    width = left + cols * w + (cols - 1) * gap_x + 12
+    height = top + rows * h + (rows - 1) * gap_y + 34
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+             f'viewBox="0 0 {width} {height}" font-family="Helvetica,Arial,sans-serif" '
+             f'font-size="9">', f'<rect width="{width}" height="{height}" fill="#fff"/>',
+             f'<text x="{width / 2:.0f}" y="16" text-anchor="middle" font-size="12">'
+             f'{html.escape(title)}</text>']
+    for r, row in enumerate(grid):
+        for c, panel in enumerate(row):
+            x0 = left + c * (w + gap_x)
+            y0 = top + r * (h + gap_y)
+            parts.append(panel.render(x0, y0, w, h, xlim))
+    parts.append("</svg>")
+    return "\n".join(parts)
