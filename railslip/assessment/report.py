@@ -32,6 +32,7 @@ th,td{border:1px solid #d0d4da;padding:3px 7px;text-align:right}
 th{background:#eef1f5} td.l,th.l{text-align:left}
 .pass{color:#0a7a2f;font-weight:600} .fail{color:#b3001b;font-weight:700}
 .na{color:#777} .note{color:#555;font-size:0.9em}
+td a,.pass,.fail{white-space:nowrap}
 img.fig{max-width:100%;border:1px solid #e2e5ea;margin:6px 0}
 nav a{margin-right:10px}
 """
