@@ -77,6 +77,7 @@ nav:
       - Configuration files: configuration.md
       - The braked vehicle: vehicle.md
       - Brake actuation and the conventional WSP: actuation.md
+      - A reference slip from the observer: observer_reference.md
       - Railway adhesion models: adhesion.md
       - Identification: identification.md
       - Sweeps: sweeps.md

@@ -5,6 +5,7 @@ from .base import CONTROLLERS, Controller, get_controller, register
 from .conventional import ConventionalWSP
 from .pi import PIController
 from .ramp import RampBrake
+from .asmc_observer import ASMCObserverController  # noqa: E402 (after the fixed kinds)
 
-__all__ = ["ASMController", "CONTROLLERS", "Controller", "ConventionalWSP", "PIController", "RampBrake",
-           "get_controller", "register"]
+__all__ = ["ASMController", "ASMCObserverController", "CONTROLLERS", "Controller",
+           "ConventionalWSP", "PIController", "RampBrake", "get_controller", "register"]
