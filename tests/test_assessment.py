@@ -298,3 +298,16 @@ def test_python_api_writes(tmp_path, suite):
     res.write(tmp_path / "api", report=False)
     assert os.path.exists(tmp_path / "api" / "assessment.csv")
     assert not os.path.exists(tmp_path / "api" / "report.html")
+
+
+def test_observer_reference_against_the_oracle(suite, vehicle_base):
+    """``asmc-observer``: the same ASMC gains, the reference slip found online."""
+    from railslip.controllers import CONTROLLERS
+
+    oracle = _vs(suite, vehicle_base, "patchy@120", "asmc")
+    online = _vs(suite, vehicle_base, "patchy@120", "asmc-observer")
+    assert isinstance(online.base.controller, CONTROLLERS["asmc_observer"])
+    assert online.base.controller.reaching_d == oracle.base.controller.reaching_d
+    res = assess(controllers=["asmc", "asmc-observer"], scenarios=["patchy"])
+    assert [o.controller for o in res.outcomes] == ["asmc", "asmc-observer"]
+    assert all(math.isfinite(o.vehicle["stopping_distance_m"]) for o in res.outcomes)

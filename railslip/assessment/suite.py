@@ -206,8 +206,15 @@ def _merge(base, over, where=""):
 
 CONTROLLER_ALIASES = {"pi": ("pi", "bristle"), "asmc": ("asmc", "bristle"),
                       "pi-beam": ("pi", "beam"), "pi-bristle": ("pi", "bristle"),
-                      "asmc-beam": ("asmc", "beam"), "asmc-bristle": ("asmc", "bristle")}
-"""The paper's controllers by name: (controller, design model) of the preset."""
+                      "asmc-beam": ("asmc", "beam"), "asmc-bristle": ("asmc", "bristle"),
+                      "asmc-observer": ("asmc", "bristle"),
+                      "asmc-observer-beam": ("asmc", "beam")}
+"""The paper's controllers by name: (controller, design model) of the preset. The
+``asmc-observer`` names are the same ASMC with its reference slip from the observer's
+online estimate instead of the design model (the ``asmc_observer`` controller, built
+with ``ASMCObserverController.from_asmc`` from the preset's gains)."""
+
+OBSERVER_ALIASES = ("asmc-observer", "asmc-observer-beam")
 
 
 def controller_config(name, base):
@@ -332,6 +339,12 @@ def build_run(spec, speed_kmh, settings, base, controller, source="<suite>", max
         track["patches"] = patches
         data["track"] = track
     try:
-        return vehicle_from_dict(data, where.rstrip(": "))
+        vs = vehicle_from_dict(data, where.rstrip(": "))
     except ConfigError as exc:
         raise SuiteError(str(exc)) from None
+    if controller in OBSERVER_ALIASES:  # the same gains, the reference found online
+        from ..controllers import CONTROLLERS
+
+        observer = CONTROLLERS["asmc_observer"]
+        vs = vs.replace(controller=observer.from_asmc(vs.base.controller))
+    return vs
