@@ -32,7 +32,7 @@ th,td{border:1px solid #d0d4da;padding:3px 7px;text-align:right}
 th{background:#eef1f5} td.l,th.l{text-align:left}
 .pass{color:#0a7a2f;font-weight:600} .fail{color:#b3001b;font-weight:700}
 .na{color:#777} .note{color:#555;font-size:0.9em}
-td a,.pass,.fail{white-space:nowrap}
+td a,.pass,.fail{white-space:nowrap} td.crit{min-width:300px}
 img.fig{max-width:100%;border:1px solid #e2e5ea;margin:6px 0}
 nav a{margin-right:10px}
 """
@@ -136,7 +136,7 @@ def _summary_table(result):
         out.append(f'<tr><td class="l"><a href="#{html.escape(o.run)}">{html.escape(o.run)}'
                    f'</a></td><td class="l">{html.escape(o.controller)}</td>' +
                    "".join(f"<td>{_fmt(o.vehicle[k])}</td>" for k, _ in keys) +
-                   f'<td class="l">{_mark(o.passed)}</td><td class="l">'
+                   f'<td class="l">{_mark(o.passed)}</td><td class="l crit">'
                    f'{html.escape(failed)}</td></tr>')
     out.append("</table>")
     return "\n".join(out)
