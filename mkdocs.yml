@@ -78,6 +78,7 @@ nav:
       - The braked vehicle: vehicle.md
       - Brake actuation and the conventional WSP: actuation.md
       - A reference slip from the observer: observer_reference.md
+      - Assessing a WSP design: assessment.md
       - Railway adhesion models: adhesion.md
       - Identification: identification.md
       - Sweeps: sweeps.md
