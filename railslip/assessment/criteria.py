@@ -98,10 +98,6 @@ class Criteria:
     items: tuple
     source: str = "<built-in criteria>"
 
-    def check_scenarios(self, names):
-        """Nothing: patterns need not match (a user's suite may leave scenarios out)."""
-        return None
-
 
 def criteria_from_dict(data, source="<dict>"):
     if not isinstance(data, dict):

@@ -236,7 +236,6 @@ def controller_config(name, base):
         raise SuiteError(f"--controller: unknown controller {name!r}; choose from "
                          f"{', '.join(sorted(set(CONTROLLER_ALIASES) | set(CONTROLLERS)))}")
     data = copy.deepcopy(base)
-    data.pop("preset_options", None) if data.get("preset") is None else None
     section = data.get("controller", {}) if isinstance(data.get("controller"), dict) else {}
     data["controller"] = {**section, "type": name}
     return data
