@@ -96,6 +96,7 @@ nav:
       - Adhesion models: reference/adhesion.md
       - Controllers: reference/controllers.md
       - The braked vehicle: reference/vehicle.md
+      - The assessment: reference/assessment.md
       - Plant, actuator, sensors, observer: reference/plant.md
       - Loop design: reference/design.md
       - python-control models: reference/control.md
