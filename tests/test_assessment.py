@@ -311,3 +311,16 @@ def test_observer_reference_against_the_oracle(suite, vehicle_base):
     res = assess(controllers=["asmc", "asmc-observer"], scenarios=["patchy"])
     assert [o.controller for o in res.outcomes] == ["asmc", "asmc-observer"]
     assert all(math.isfinite(o.vehicle["stopping_distance_m"]) for o in res.outcomes)
+
+
+def test_a_vehicle_files_track_patches_are_dropped(suite):
+    """The suite owns the rail: examples/vehicle-4axle.toml's wet patch does not reach the
+    dry reference; its worn wheel and pitch height do."""
+    base = load_vehicle_base(os.path.join(os.path.dirname(__file__), os.pardir, "examples",
+                                          "vehicle-4axle.toml"))
+    assert base["track"]["patches"]
+    vs = _vs(suite, base, "dry-reference@120", "pi")
+    assert vs.track.patches == () and vs.base.events == ()
+    assert vs.vehicle.pitch_height == 1.2 and vs.axle_values(2)["wheel_radius"] == 0.425
+    step = _vs(suite, base, "step-down@160", "pi")
+    assert [p.start for p in step.track.patches] == [300.0]

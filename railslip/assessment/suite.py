@@ -20,8 +20,9 @@ A suite is a TOML file (the built-in one is ``railslip/assessment/data/suite.tom
     estimator.kind = "fastest_axle"
 
 Every scenario is a vehicle configuration (docs/vehicle.md): the vehicle file (``--vehicle``,
-default ``data/vehicle.toml``) deep-merged with the scenario's ``config``, then the
-initial speed, the rail, the patches and the record interval set by the suite. Each
+default ``data/vehicle.toml``) without its track patches and time-schedule events (the
+suite owns the rail), deep-merged with the scenario's ``config``, then the initial
+speed, the rail, the patches and the record interval set by the suite. Each
 speed of ``speeds_kmh`` is one run, named ``<name>@<speed>`` (``low-adhesion@160``).
 
 Adhesion "at the wheel" is mapped to the model's rail level so that the peak of the
@@ -278,6 +279,8 @@ def build_run(spec, speed_kmh, settings, base, controller, source="<suite>", max
 
     where = f"{source}: scenario {spec.name!r}: "
     data = controller_config(controller, base)
+    if isinstance(data.get("track"), dict):  # the suite owns the rail along the line
+        data["track"] = {k: v for k, v in data["track"].items() if k != "patches"}
     data = _merge(data, spec.config, where)
     if spec.adhesion_model is not None:
         data["adhesion"] = dict(spec.adhesion_model)
