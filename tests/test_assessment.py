@@ -214,7 +214,8 @@ def test_built_in_criteria_cover_the_issue():
     util = crit["utilisation-low-adhesion"]
     assert util.min == 0.85 and "UNVERIFIED" in util.provenance
     assert all(c.provenance for c in crit.values())
-    for cid in ("no-lock", "dry-no-wsp-activation", "dry-matches-calculated-stop",
+    for cid in ("no-lock", "dry-no-wsp-activation", "dry-matches-calculated-stop", "stops",
+                "readhesion-after-step",
                 "reference-speed-error", "patchy-valve-cycles", "watchdog-releases"):
         assert cid in crit
 
@@ -324,3 +325,25 @@ def test_a_vehicle_files_track_patches_are_dropped(suite):
     assert vs.vehicle.pitch_height == 1.2 and vs.axle_values(2)["wheel_radius"] == 0.425
     step = _vs(suite, base, "step-down@160", "pi")
     assert [p.start for p in step.track.patches] == [300.0]
+
+
+def test_readhesion_time():
+    from railslip.assessment.metrics import readhesion_time
+
+    t = np.arange(0.0, 10.0, 0.1)
+    pos = 10.0 * t                     # the step at 30 m is passed at t = 3 s
+    slip = np.where((t >= 3.5) & (t < 5.0), 0.5, 0.1)
+    assert readhesion_time(t, pos, slip, 30.0, 0.3, 10.0) == pytest.approx(2.0)
+    assert readhesion_time(t, pos, np.full(t.size, 0.1), 30.0, 0.3, 10.0) == 0.0
+    assert readhesion_time(t, pos, np.where(t >= 4.0, 0.9, 0.1), 30.0, 0.3, 9.95) == \
+        pytest.approx(6.95)            # slides to the stop
+    assert math.isnan(readhesion_time(t, pos, slip, 500.0, 0.3, 10.0))  # never reached
+
+
+def test_readhesion_in_the_step_scenarios(full_run):
+    for o in full_run.outcomes:
+        r = o.vehicle["readhesion_time_s"]
+        if o.scenario in ("step-down", "step-up", "patchy"):
+            assert math.isfinite(r) and r >= 0, o.run
+        elif o.scenario in ("low-adhesion", "all-axle-slide", "recovery"):
+            assert math.isnan(r), o.run  # no step: n/a

@@ -12,13 +12,15 @@ import numpy as np
 
 VEHICLE_METRICS = ("stopped", "stopping_distance_m", "stopping_time_s", "reference_distance_m",
                    "reference_time_s", "distance_extension", "adhesion_utilisation",
-                   "peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "longest_vent_s",
+                   "peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "readhesion_time_s",
+                   "longest_vent_s",
                    "wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg",
                    "free_air_l", "estimator_max_error_kmh", "mean_mu_used",
                    "mean_mu_available")
 """Columns of a vehicle row (axle rows have the per-axle subset)."""
 
-AXLE_METRICS = ("peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "longest_vent_s",
+AXLE_METRICS = ("peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "readhesion_time_s",
+                "longest_vent_s",
                 "wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg",
                 "adhesion_utilisation", "mean_mu_used", "mean_mu_available")
 """Columns of an axle row."""
@@ -64,6 +66,31 @@ def count_rises(mask):
     return int(m[0]) + int(np.count_nonzero(m[1:] & ~m[:-1]))
 
 
+READHESION_WINDOW = 10.0
+"""A slide counts as caused by the track's first step when it starts within this time
+after the axle passes the step [s] (reconstructed)."""
+
+
+def readhesion_time(time, position, slip, step, threshold, end_time):
+    """Re-adhesion time of one axle after the track's first step at ``step`` [m]: from the
+    axle passing it to the end of the first slide (slip ratio above ``threshold``) that
+    starts within :data:`READHESION_WINDOW` after that; 0 when no slide starts, the time
+    to the stop when the slide lasts to it, NaN when the axle never reaches the step."""
+    t = np.asarray(time, float)
+    past = np.nonzero(np.asarray(position) >= step)[0]
+    if past.size == 0:
+        return np.nan
+    k0 = past[0]
+    sliding = np.asarray(slip)[k0:] > threshold
+    starts = np.nonzero(sliding)[0]
+    if starts.size == 0 or t[k0 + starts[0]] - t[k0] > READHESION_WINDOW:
+        return 0.0
+    after = np.nonzero(~sliding[starts[0]:])[0]
+    if after.size == 0:
+        return float(end_time - t[k0])
+    return float(t[k0 + starts[0] + after[0]] - t[k0])
+
+
 def run_metrics(result, available, reference, slide_threshold):
     """Vehicle metrics (dict) and per-axle metrics (list of dicts) of one recorded run.
 
@@ -85,6 +112,10 @@ def run_metrics(result, available, reference, slide_threshold):
     used = ax["adhesion_coefficient"]
     normal = ax["normal_force_N"]
     state = ax.get("wsp_state")
+    patches = result.scenario.track.patches
+    step = min(p.start for p in patches) if patches else None
+    if step is not None and step <= 0.0:  # a patch under the axles from the start: no step
+        step = None
     axles = []
     for i in range(n):
         em = result.axle_metrics[i]
@@ -94,6 +125,9 @@ def run_metrics(result, available, reference, slide_threshold):
         a["rms_slip_ratio"] = float(np.sqrt(np.sum(w * slip[:, i] ** 2) / tw)) if tw > 0 \
             else np.nan
         a["slide_time_s"] = float(np.sum(w[slip[:, i] > slide_threshold]))
+        a["readhesion_time_s"] = (readhesion_time(
+            result.time, ax["track_position_m"][:, i], slip[:, i], step, slide_threshold,
+            m["end_time_s"]) if step is not None else np.nan)
         if state is not None:  # valve states recorded: vent = state 2
             vent = state[:, i] == 2
             a["longest_vent_s"] = longest_run(vent, w)
@@ -127,6 +161,8 @@ def run_metrics(result, available, reference, slide_threshold):
     v["rms_slip_ratio"] = max(a["rms_slip_ratio"] for a in axles)
     for key in ("slide_time_s", "longest_vent_s"):
         v[key] = max(a[key] for a in axles)
+    times = [a["readhesion_time_s"] for a in axles if not np.isnan(a["readhesion_time_s"])]
+    v["readhesion_time_s"] = max(times) if times else np.nan
     for key in ("wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg"):
         v[key] = sum(a[key] for a in axles)
     valves = any(has_valves(result.scenario, i) for i in range(n))
