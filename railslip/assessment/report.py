@@ -12,7 +12,6 @@ valve state (when the brake has valves), and the used against the available adhe
 import base64
 import datetime
 import html
-import io
 import math
 
 import numpy as np

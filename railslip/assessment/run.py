@@ -1,6 +1,5 @@
 """Run an assessment: every scenario of a suite for every controller, on the vehicle
 engine's batch, with the series recorded for the metrics and the report."""
-import math
 import time
 from dataclasses import dataclass, field
 

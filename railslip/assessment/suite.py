@@ -32,7 +32,7 @@ to the level). At other speeds the available mu follows the model's curve.
 """
 import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from typing import Dict, List, Optional
 
