@@ -200,7 +200,8 @@ def render(result):
     veh = result.outcomes[0].result.scenario if result.outcomes else None
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     head = [f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<title>railslip assessment</title><link rel=\"icon\" href=\"data:,\"><style>{_CSS}</style></head><body>",
+            f"<title>railslip assessment</title><link rel=\"icon\" href=\"data:,\">"
+            f"<style>{_CSS}</style></head><body>",
             "<h1>railslip assessment</h1>",
             f'<p class="note">{when}; controllers: {html.escape(", ".join(result.controllers))};'
             f' suite: {html.escape(result.suite.source)}; criteria: '
