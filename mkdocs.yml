@@ -76,8 +76,9 @@ nav:
   - User guide:
       - Configuration files: configuration.md
       - The braked vehicle: vehicle.md
-      - A reference slip from the observer: observer_reference.md
       - Brake actuation and the conventional WSP: actuation.md
+      - A reference slip from the observer: observer_reference.md
+      - Assessing a WSP design: assessment.md
       - Railway adhesion models: adhesion.md
       - Identification: identification.md
       - Sweeps: sweeps.md
@@ -95,6 +96,7 @@ nav:
       - Adhesion models: reference/adhesion.md
       - Controllers: reference/controllers.md
       - The braked vehicle: reference/vehicle.md
+      - The assessment: reference/assessment.md
       - Plant, actuator, sensors, observer: reference/plant.md
       - Loop design: reference/design.md
       - python-control models: reference/control.md
