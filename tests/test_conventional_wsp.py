@@ -40,11 +40,11 @@ class Kernel:
         self.step_fn = compiled().controller_step
         self.slide = self.ctrl.slide_threshold_at(SPEED)
 
-    def __call__(self, slip_speed, samples=1):
+    def __call__(self, slip_speed, samples=1, acceleration=0.0):
         for _ in range(samples):
             command, s, _ = self.step_fn(ConventionalWSP.kind, self.p, self.state, np.nan, DT,
-                                         SPEED, (SPEED - slip_speed) / RADIUS, 0.0, 0.0, 1.0,
-                                         RADIUS, MAX_TORQUE)
+                                         SPEED, (SPEED - slip_speed) / RADIUS, acceleration,
+                                         0.0, 1.0, RADIUS, MAX_TORQUE)
         return command
 
     @property
@@ -103,6 +103,27 @@ def test_hold_to_vent_and_vent_to_hold_and_hold_to_apply():
     assert c1 - c0 == pytest.approx(k.ctrl.reapply_rate * DT * MAX_TORQUE)  # re-apply rate
     k(0.2 * k.slide, 5000)
     assert k.state[TARGET] == pytest.approx(k.ctrl.demand)  # up to the demand, no further
+
+
+def test_synchronous_slide_rule_vents_while_the_reference_falls_too_fast():
+    """Every axle sliding at once: no slip speed is seen, but the reference falls faster
+    than the threshold, so the channel vents, and holds once the reference stops falling
+    and the least vent time has passed."""
+    k = Kernel(reference_deceleration_threshold=1.8)
+    k(0.0, 5, acceleration=-1.7)  # a hard but possible stop: apply
+    assert k.code == APPLY
+    k(0.0, 1, acceleration=-1.9)
+    assert k.code == VENT and k.valves == (1.0, 1.0)
+    k(0.0, 500, acceleration=-1.9)  # stays in vent while the reference falls too fast
+    assert k.code == VENT
+    k(0.0, 1, acceleration=0.5)  # a wheel spun up: the reference rises again
+    assert k.code == HOLD
+
+
+def test_synchronous_slide_rule_is_off_by_default():
+    k = Kernel()
+    k(0.0, 50, acceleration=-5.0)
+    assert k.code == APPLY and k.valves == (0.0, 0.0)
 
 
 def test_hold_waits_for_hold_time():

@@ -12,18 +12,25 @@ axle, from the reference speed ``v`` and the wheel's linear speed ``r w``:
   =========  ===========================================  ======================
   state      leaves when                                  to
   =========  ===========================================  ======================
-  0 apply    ``s > s_slide``                              2 vent
+  0 apply    ``s > s_slide`` or ``a_ref > a_sync``            2 vent
   0 apply    ``a_w > deceleration_threshold`` and          1 hold
              ``s > s_reapply``
-  1 hold     ``s > s_slide``                              2 vent
+  1 hold     ``s > s_slide`` or ``a_ref > a_sync``            2 vent
   1 hold     ``s < s_reapply``, ``a_w <= deceleration_``   0 apply (re-apply)
              ``threshold`` and ``hold_time`` elapsed
-  2 vent     ``s <= s_slide`` and ``vent_time`` elapsed    1 hold
+  2 vent     ``s <= s_slide``, ``a_ref <= a_sync`` and        1 hold
+             ``vent_time`` elapsed
   3 lockout  set and cleared by the vehicle engine's       0 apply
              watchdog (railslip.vehicle.engine)
   =========  ===========================================  ======================
 
-  with ``s_reapply = reapply_fraction s_slide``. Below ``min_speed`` the WSP is
+  with ``s_reapply = reapply_fraction s_slide``. ``a_ref`` is the reference
+  speed's deceleration (the controllers' ``acceleration`` input, negated) and
+  ``a_sync`` the ``reference_deceleration_threshold``: a reference that falls
+  faster than the brake demand can decelerate the vehicle means every axle slides
+  at once (the fastest-axle reference then follows the wheels down), so every
+  channel vents until a wheel spins up and the reference rises again; 0 turns the
+  rule off (the default). Below ``min_speed`` the WSP is
   inactive (apply at the demand).
 * its outputs: the hold valve (closed in hold and vent), the dump valve (open in
   vent), and a torque command ``T = f T_max`` from the brake fraction ``f`` it aims
@@ -57,7 +64,7 @@ APPLY, HOLD, VENT, LOCKOUT = 0.0, 1.0, 2.0, 3.0
 
 # layout of the parameter array (ConventionalWSP.parameter_names)
 (P_SLIDE, P_RATIO, P_REAPPLY, P_DECEL, P_HOLD_T, P_VENT_T, P_REAPPLY_RATE, P_VENT_RATE, P_DEMAND,
- P_TAU, P_MIN_SPEED, P_FEEDBACK, P_HYST) = range(13)
+ P_TAU, P_MIN_SPEED, P_FEEDBACK, P_HYST, P_SYNC) = range(14)
 
 
 @kernel
@@ -86,6 +93,7 @@ def conventional_step(p, state, design_mu, dt, speed, wheel_speed, acceleration,
     decel = state[DECEL]
     slide = p[P_SLIDE] + p[P_RATIO] * speed
     reapply = p[P_REAPPLY] * slide
+    sync = p[P_SYNC] > 0.0 and -acceleration > p[P_SYNC]  # every axle slides at once
     feedback = p[P_FEEDBACK] > 0.5
     code = state[WSP_STATE]
     timer = state[PHASE_TIMER] + dt
@@ -100,21 +108,21 @@ def conventional_step(p, state, design_mu, dt, speed, wheel_speed, acceleration,
         new = APPLY
         target = demand
     elif code == APPLY:
-        if s > slide:
+        if s > slide or sync:
             new = VENT
         elif decel > p[P_DECEL] and s > reapply:
             new = HOLD
         else:
             new = APPLY
     elif code == HOLD:
-        if s > slide:
+        if s > slide or sync:
             new = VENT
         elif s < reapply and decel <= p[P_DECEL] and timer >= p[P_HOLD_T]:
             new = APPLY
         else:
             new = HOLD
     else:
-        if s <= slide and timer >= p[P_VENT_T]:
+        if s <= slide and not sync and timer >= p[P_VENT_T]:
             new = HOLD
         else:
             new = VENT
@@ -196,6 +204,12 @@ class ConventionalWSP(Controller):
         sets it; leave 0).
     reapply_hysteresis : float
         Band of the pulsed re-apply on the measured brake fraction [-] (0.02).
+    reference_deceleration_threshold : float
+        Deceleration of the reference speed above which every axle is taken to slide
+        at once, so the channel vents [m/s^2] (0: off, the default). Set it between
+        the deceleration the brake demand gives the vehicle and the reference-speed
+        estimator's deceleration limit (docs/actuation.md); the assessment vehicle
+        uses 1.4 m/s^2 (demand 1.2, limit 1.5).
     design_model : AdhesionModel or str, optional
         Unused: the conventional WSP knows no adhesion model.
     """
@@ -214,11 +228,13 @@ class ConventionalWSP(Controller):
     min_speed: float = 1.0
     pressure_feedback: float = 0.0
     reapply_hysteresis: float = 0.02
+    reference_deceleration_threshold: float = 0.0
 
     parameter_names = ("slide_threshold", "slide_ratio", "reapply_fraction",
                        "deceleration_threshold", "hold_time", "vent_time", "reapply_rate",
                        "vent_rate", "demand", "deceleration_time_constant", "min_speed",
-                       "pressure_feedback", "reapply_hysteresis")
+                       "pressure_feedback", "reapply_hysteresis",
+                       "reference_deceleration_threshold")
     state_names = ("wsp_state", "hold_valve", "dump_valve", "phase_timer_s", "brake_target",
                    "brake_fraction", "wheel_deceleration_m_s2", "previous_wheel_linear_m_s")
     step = conventional_step
@@ -242,6 +258,8 @@ class ConventionalWSP(Controller):
         self._check("min_speed", self.min_speed)
         check_number("controller.pressure_feedback", self.pressure_feedback, 0.0, 1.0)
         check_number("controller.reapply_hysteresis", self.reapply_hysteresis, 0.0, 0.5)
+        check_number("controller.reference_deceleration_threshold",
+                     self.reference_deceleration_threshold, 0.0, 20.0)
 
     def slide_threshold_at(self, speed):
         """The slide threshold on the slip speed at reference speed ``speed`` [m/s]."""
