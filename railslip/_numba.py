@@ -79,6 +79,20 @@ def kernel(func):
     return _njit(cache=True, fastmath=False, nogil=True)(func)
 
 
+def step_kernel(func):
+    """Compile ``func`` as a cached numba kernel that is inlined where it is called.
+
+    For the small kernels the simulation loop calls at every step (a component's
+    step, the dispatchers, the actuator, the sensors' filters): numba inlines
+    their IR into the caller (``inline="always"``), so the call passes no array
+    and pays none of the atomic reference-count operations a compiled call with
+    array arguments costs (docs/performance.md). The function stays callable on
+    its own, compiled as :func:`kernel` does. Same arithmetic, bit-identical
+    results: inlining changes where the code is, not what it computes.
+    """
+    return _njit(cache=True, fastmath=False, nogil=True, inline="always")(func)
+
+
 def parallel_kernel(func):
     """Compile ``func`` as a cached numba kernel whose ``prange`` loops run on all threads."""
     return _njit(cache=True, fastmath=False, nogil=True, parallel=True)(func)

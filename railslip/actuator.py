@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._numba import kernel
+from ._numba import kernel, step_kernel
 from .validation import check_number
 
 
@@ -83,7 +83,7 @@ class Actuator:
         return out
 
 
-@kernel
+@step_kernel
 def actuator_step(buffer, k, state, command, max_torque, lag_factor, mean_factor):
     """Push the clipped command at step ``k``; return the mean torque applied over the step.
 

@@ -23,18 +23,23 @@ import sys
 import tempfile
 
 from . import engine as _engine_module
-from ._numba import source_digest
+from ._numba import source_digest, step_kernel
 from .components import ADHESION_LIMIT_ARGS, ADHESION_MODELS, ADHESION_STEADY_ARGS, \
     ADHESION_STEP_ARGS, CONTROLLER_STEP_ARGS, CONTROLLERS, LOCK, registry_digest
 
+INLINE = "_inline_kernel"
+"""Decorator of the dispatchers the loops call at every step (``adhesion_step``,
+``adhesion_limit``, ``controller_step``): :func:`railslip._numba.step_kernel`, bound
+into the generated module under this name, so numba inlines the dispatch and the
+component's step into the loop (no call with array arguments per step)."""
 _LOCK = LOCK  # one lock with the registries: the key and the registries read together
 _COMPILED = {}
 
 
-def _dispatcher(name, args, nan_outputs, entries):
+def _dispatcher(name, args, nan_outputs, entries, decorator="kernel"):
     """Source of one dispatcher: ``if kind == K: return step_K(args)`` per entry."""
     call = ", ".join(args)
-    lines = ["@kernel", f"def {name}(kind, {call}):"]
+    lines = [f"@{decorator}", f"def {name}(kind, {call}):"]
     for kind, fname in entries:
         lines.append(f"    if kind == {kind}:")
         lines.append(f"        return {fname}({call})")
@@ -49,7 +54,7 @@ def generate(template=None):
     source uses. ``template`` is the engine module whose loops are compiled
     (default :mod:`railslip.engine`)."""
     template = template or _engine_module
-    bindings = {}
+    bindings = {INLINE: step_kernel}
     adh_step, adh_steady, adh_limit, ctrl_step = [], [], [], []
     for cls in ADHESION_MODELS.classes():
         a, b = f"_adhesion_step_{cls.kind}", f"_adhesion_steady_{cls.kind}"
@@ -70,13 +75,13 @@ def generate(template=None):
         f"# adhesion models: {names}",
         f"# controllers: {cnames}",
         "",
-        _dispatcher("adhesion_step", ADHESION_STEP_ARGS, 4, adh_step),
+        _dispatcher("adhesion_step", ADHESION_STEP_ARGS, 4, adh_step, INLINE),
         "",
         _dispatcher("adhesion_steady", ADHESION_STEADY_ARGS, 1, adh_steady),
         "",
-        _dispatcher("adhesion_limit", ADHESION_LIMIT_ARGS, 1, adh_limit),
+        _dispatcher("adhesion_limit", ADHESION_LIMIT_ARGS, 1, adh_limit, INLINE),
         "",
-        _dispatcher("controller_step", CONTROLLER_STEP_ARGS, 3, ctrl_step),
+        _dispatcher("controller_step", CONTROLLER_STEP_ARGS, 3, ctrl_step, INLINE),
         "",
         "# the engine's loops, compiled against the dispatchers above",
     ]

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._numba import kernel
+from ._numba import kernel, step_kernel
 from .validation import check_number
 
 
@@ -38,7 +38,7 @@ class Sensors:
             check_number(f"sensors.{field}", getattr(self, field), low=0)
 
 
-@kernel
+@step_kernel
 def acceleration_filter(state, measured_speed, tau, dt):
     """Advance ``s/(tau s + 1)`` by one step; return the acceleration estimate [m/s^2].
 

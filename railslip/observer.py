@@ -16,11 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._numba import kernel
+from ._numba import kernel, step_kernel
 from .validation import check_number
 
 
-@kernel
+@step_kernel
 def observer_step(state, wheel_speed, brake_torque, inertia, viscous, tau, dt):
     """Advance the observer by one sample; return ``T_a_hat`` [N m] at the sample.
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from ..slip import MIN_SPEED
 from ..validation import check_number
 from .base import CREEP_EXPONENT, AdhesionModel, FitSpec, register
@@ -64,7 +64,7 @@ def beam_mu(p, slip_velocity, speed, normal_force, rail_level):
     return mu, dmu_dlam / lam_speed
 
 
-@kernel
+@step_kernel
 def beam_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Contract step: the beam is static, so ``z`` is returned unchanged."""
     mu, dmu = beam_mu(p, slip_velocity, speed, normal_force, rail_level)
@@ -78,7 +78,7 @@ def beam_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rail_
     return mu
 
 
-@kernel
+@step_kernel
 def beam_limit(p, abs_slip_velocity, rail_level):
     """Friction limit: the sliding friction mu_d of eq. (7) at this slip velocity (R14)."""
     return p[0] * rail_level * np.exp(-p[2] * abs_slip_velocity)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from .. import paper
 from ..validation import check_number
 from .base import CREEP_EXPONENT, AdhesionModel, FitSpec, register
@@ -48,13 +48,13 @@ def bristle_derivative(p, z, slip_velocity, wheel_linear_speed, speed, normal_fo
     return family_derivative(p, level, z, slip_velocity, wheel_linear_speed, bristle_stiffness_factor(p, rail_level))
 
 
-@kernel
+@step_kernel
 def bristle_limit(p, abs_slip_velocity, rail_level):
     """Friction limit: the level g = 1 / h(sigma) of eq. (24) (R14)."""
     return bristle_level(p, abs_slip_velocity, rail_level)
 
 
-@kernel
+@step_kernel
 def bristle_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Exact z-update of eq. (22) over ``dt`` (see :func:`.dynamic.family_step`)."""
     level = bristle_level(p, abs(slip_velocity), rail_level)

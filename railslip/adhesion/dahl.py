@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from .. import paper
 from .base import AdhesionModel, FitSpec, register
 from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative, family_steady, \
@@ -31,13 +31,13 @@ def dahl_derivative(p, z, slip_velocity, wheel_linear_speed, speed, normal_force
     return family_derivative(p, level, z, slip_velocity, wheel_linear_speed, 1.0)
 
 
-@kernel
+@step_kernel
 def dahl_limit(p, abs_slip_velocity, rail_level):
     """Friction limit: the level g(|sigma|) (R14)."""
     return dahl_level(p, abs_slip_velocity, rail_level)
 
 
-@kernel
+@step_kernel
 def dahl_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Exact z-update of eq. (11) over ``dt``."""
     level = dahl_level(p, abs(slip_velocity), rail_level)

@@ -21,7 +21,7 @@ which stays stable for any stiffness at any step size.
 """
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 
 # Layout of the parameter array shared by the family (each model appends its
 # friction-level parameters to it).
@@ -50,7 +50,7 @@ def family_steady(p, level, slip_velocity, wheel_linear_speed, stiffness_factor=
     return stiffness_factor * p[STIFFNESS] * slip_velocity / rate + p[VISCOUS] * slip_velocity
 
 
-@kernel
+@step_kernel
 def family_step(p, level, z, slip_velocity, wheel_linear_speed, dt, stiffness_factor=1.0):
     """Exact update of z over ``dt`` with frozen inputs.
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from ..slip import MIN_SPEED
 from .base import AdhesionModel, FitSpec, register
 
@@ -81,7 +81,7 @@ def polach_mu(p, slip_velocity, speed, normal_force, rail_level):
     return sign * coeff, dcoeff
 
 
-@kernel
+@step_kernel
 def polach_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level, dt):
     """Contract step: Polach's model is static, so ``z`` is returned unchanged."""
     mu, dmu = polach_mu(p, slip_velocity, speed, normal_force, rail_level)
@@ -95,7 +95,7 @@ def polach_steady(p, slip_velocity, wheel_linear_speed, speed, normal_force, rai
     return mu
 
 
-@kernel
+@step_kernel
 def polach_limit(p, abs_slip_velocity, rail_level):
     """Friction limit: mu = mu_0 [(1 - A) exp(-B w) + A] at the slip velocity w (R14)."""
     return p[0] * rail_level * ((1.0 - p[1]) * np.exp(-p[2] * abs_slip_velocity) + p[1])

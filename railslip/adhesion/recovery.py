@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from ..slip import MIN_SPEED
 from .base import AdhesionModel, register
 from .polach import polach_mu
@@ -63,7 +63,7 @@ def recovery_mu(p, conditioning, slip_velocity, speed, normal_force, rail_level)
     return (1.0 - lam) * mu_d + lam * mu_r, (1.0 - lam) * dmu_d + lam * dmu_r, lam
 
 
-@kernel
+@step_kernel
 def recovery_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level,
                   dt):
     """Contract step: mu at the conditioning ``z``; ``z`` relaxes towards the contact's own
@@ -78,7 +78,7 @@ def recovery_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, 
     return z_new, mu, dmu, f * dtarget
 
 
-@kernel
+@step_kernel
 def recovery_limit(p, abs_slip_velocity, rail_level):
     """Friction limit: the recovered (clean-rail) curve's friction at this slip velocity."""
     return p[5] * rail_level * ((1.0 - p[6]) * np.exp(-p[7] * abs_slip_velocity) + p[6])

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from ..slip import MIN_SPEED
 from .base import AdhesionModel, register
 
@@ -85,7 +85,7 @@ def tabulated_mu(p, slip_velocity, speed, rail_level):
     return sign * rail_level * mu, rail_level * dmu * scale
 
 
-@kernel
+@step_kernel
 def tabulated_limit(p, abs_slip_velocity, rail_level):
     """Friction limit: the largest tabulated coefficient, scaled by the rail (R14)."""
     top = 0.0
@@ -97,7 +97,7 @@ def tabulated_limit(p, abs_slip_velocity, rail_level):
     return rail_level * top
 
 
-@kernel
+@step_kernel
 def tabulated_step(p, z, slip_velocity, wheel_linear_speed, speed, normal_force, rail_level,
                    dt):
     """Contract step: a table is static, so ``z`` is returned unchanged."""

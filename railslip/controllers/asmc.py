@@ -26,7 +26,7 @@ from typing import Optional
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from ..validation import check_number
 from .base import Controller, register
 
@@ -36,7 +36,7 @@ ASMC = 1
 INTEGRAL, THETA_MASS, THETA_VISCOUS, MASS_ESTIMATE = 0, 1, 2, 3
 
 
-@kernel
+@step_kernel
 def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref, rail_level,
               radius, max_torque):
     """One ASMC sample. Returns ``(command, s, adhesion_torque_estimate)``.

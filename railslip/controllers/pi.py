@@ -6,13 +6,13 @@ the direction the error pushes it (conditional-integration anti-windup).
 """
 from dataclasses import dataclass
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from .base import Controller, register
 
 PI = 0
 
 
-@kernel
+@step_kernel
 def pi_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref, rail_level,
             radius, max_torque):
     """One PI sample; ``state[0]`` is the integral of the error [m].

@@ -14,7 +14,7 @@ so the rig is simulated by :func:`railslip.engine.run_kernel` unchanged.
 """
 from dataclasses import dataclass
 
-from .._numba import kernel
+from .._numba import kernel, step_kernel
 from ..adhesion import AdhesionModel
 from ..validation import check_number
 from .base import Controller, register
@@ -25,7 +25,7 @@ RAMP = 2
 CLOCK, RELEASED, RELEASE_TIME = 0, 1, 2
 
 
-@kernel
+@step_kernel
 def ramp_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref, rail_level,
               radius, max_torque):
     """One sample of the ramp profile; returns the brake torque command [N m].
