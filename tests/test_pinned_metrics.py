@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 import railslip.presets  # noqa: F401
+from railslip.adhesion.base import AdhesionModel
 from railslip.batch import pack, run_packed
+from railslip.components import ADHESION_MODELS
 from railslip.layouts import METRICS
 from railslip.scenario import get_scenario
 from railslip.simulation import simulate
@@ -65,3 +67,26 @@ def test_monte_carlo_batch_runs_are_bit_identical():
         _check(f"mc{i}", row)
     serial, _, _ = run_packed(pack(scenarios), parallel=False)
     assert np.array_equal(serial, metrics)
+
+
+def _scipy_peak(model, speed, level, normal_force):
+    """The peak search as it was written with scipy (main before the compiled search)."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.linspace(1e-4, 1.0, 2001)
+    mu = model.steady_state(grid, speed, level, normal_force)
+    i = int(np.argmax(mu))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    res = minimize_scalar(lambda x: -float(model.steady_state(x, speed, level, normal_force)),
+                          bounds=(lo, hi), method="bounded", options={"xatol": 1e-7})
+    return float(res.x), float(-res.fun)
+
+
+@pytest.mark.parametrize("name", sorted(ADHESION_MODELS.names()))
+def test_compiled_peak_search_equals_scipys_bit_for_bit(name):
+    model = ADHESION_MODELS.get(name)()
+    for speed in (1.5, 27.8, 38.9):
+        for level in (0.11, 0.2939, 1.0):
+            for normal_force in (20e3, 34.5e3):
+                assert AdhesionModel.peak(model, speed, level, normal_force) == \
+                    _scipy_peak(model, speed, level, normal_force), (speed, level, normal_force)

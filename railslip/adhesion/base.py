@@ -17,6 +17,7 @@ state, recorded under that name), ``step``, ``steady`` and, for identification,
 ``fit``; decorate it with ``@register("name")``. The parametrised tests cover it
 with no edit.
 """
+import functools
 from abc import ABC
 from dataclasses import asdict, dataclass, field
 from typing import Mapping
@@ -180,16 +181,39 @@ class AdhesionModel(ABC):
         (float, float)
             ``(slip_ratio_at_peak, mu_peak)``.
         """
+        grid = _peak_grid(float(max_slip))
+        if type(self).steady_state is AdhesionModel.steady_state:
+            # the compiled search (railslip.engine.steady_peak): scipy's bounded Brent
+            # step for step, bit-identical, about 30x faster (docs/performance.md)
+            from ..dispatch import compiled
+
+            x, mu, _ = compiled().steady_peak(self.kind, self.parameters(), grid, float(speed),
+                                              float(normal_force), float(rail_level),
+                                              PEAK_XATOL, PEAK_MAXITER)
+            return float(x), float(mu)
         from scipy.optimize import minimize_scalar
 
-        grid = np.linspace(1e-4, max_slip, 2001)
         mu = self.steady_state(grid, speed, rail_level, normal_force)
         i = int(np.argmax(mu))
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         res = minimize_scalar(
             lambda x: -float(self.steady_state(x, speed, rail_level, normal_force)),
-            bounds=(lo, hi), method="bounded", options={"xatol": 1e-7})
+            bounds=(lo, hi), method="bounded",
+            options={"xatol": PEAK_XATOL, "maxiter": PEAK_MAXITER})
         return float(res.x), float(-res.fun)
+
+
+PEAK_XATOL = 1e-7
+"""Absolute tolerance of the peak's slip ratio in :meth:`AdhesionModel.peak` [-]."""
+PEAK_MAXITER = 500
+"""Function evaluations of the bounded search at most (scipy's default)."""
+
+
+@functools.lru_cache(maxsize=8)
+def _peak_grid(max_slip):
+    grid = np.linspace(1e-4, max_slip, 2001)
+    grid.flags.writeable = False
+    return grid
 
 
 def get_adhesion_model(model, **params):
