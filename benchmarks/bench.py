@@ -68,27 +68,31 @@ def machine():
 
 COLD = r"""
 import time, numpy as np
-t0 = time.perf_counter()
+w, c = time.perf_counter, time.process_time
+t0, p0 = w(), c()
 import railslip.presets
 from railslip.scenario import get_scenario
 from railslip.simulation import simulate
 from railslip.batch import run_batch
-t1 = time.perf_counter()
+t1, p1 = w(), c()
 sc = get_scenario("paper-section7")
 simulate(sc, record=False)
-t2 = time.perf_counter()
+t2, p2 = w(), c()
 simulate(sc, record=False)
-t3 = time.perf_counter()
+t3, p3 = w(), c()
 run_batch([sc, sc], parallel=True)
-t4 = time.perf_counter()
+t4, p4 = w(), c()
 run_batch([sc, sc], parallel=False)
-t5 = time.perf_counter()
-print(t1 - t0, t2 - t1 - (t3 - t2), t4 - t3 - (t3 - t2), t5 - t4 - (t3 - t2))
+t5, p5 = w(), c()
+r, q = t3 - t2, p3 - p2
+print(t1 - t0, t2 - t1 - r, t4 - t3 - r, t5 - t4 - r, p1 - p0, p2 - p1 - q, p4 - p3 - q,
+      p5 - p4 - q)
 """
 
 
 def compile_times():
-    """(import, single-run kernel, parallel batch kernel, serial batch kernel) [s], cold and cached."""
+    """(import, single-run kernel, parallel batch kernel, serial batch kernel) [s], wall then
+    CPU time (all threads of the process), cold and cached."""
     out = {}
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
@@ -121,7 +125,7 @@ def main(argv=None):
                     help="also run the Monte-Carlo sweep on a Dask LocalCluster on 127.0.0.1")
     args = ap.parse_args(argv)
     rep = 3 if args.quick else 10
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.2f} at the start")
     import numba
 
     print(f"numba {numba.__version__}, threads: {numba.get_num_threads()}, threading layer: "
@@ -133,17 +137,25 @@ def main(argv=None):
     print("\n(a) one paper-section7 case, 100 -> 5 km/h, dt = 1 ms")
     print(f"  JIT compile, empty cache: single-run kernel {cold[1]:.2f} s, parallel batch "
           f"kernel {cold[2]:.2f} s, serial batch kernel {cold[3]:.2f} s "
-          f"(import {cold[0]:.2f} s)")
+          f"(import {cold[0]:.2f} s); CPU time {cold[5]:.2f} s, {cold[6]:.2f} s, "
+          f"{cold[7]:.2f} s")
     print(f"  loading the cached kernels: {cached[1]:.3f} s + {cached[2]:.3f} s + "
           f"{cached[3]:.3f} s (import {cached[0]:.2f} s)")
     sc = get_scenario("paper-section7")
     simulate(sc, record=False)
     single_s, res = best(lambda: simulate(sc, record=False), 2 * rep)
+    cpu = []
+    for _ in range(2 * rep):
+        c0 = time.process_time()
+        simulate(sc, record=False)
+        cpu.append(time.process_time() - c0)
+    single_cpu = float(np.median(cpu))
     steps = res.metrics["steps"]
     rec_s, _ = best(lambda: simulate(sc, record=True), max(3, rep // 2))
     print(f"  ASMC-bristle: {single_s * 1e3:.1f} ms metrics only ({steps} steps, "
           f"{steps / single_s:.3g} steps/s, {res.metrics['braking_distance_m']:.1f} m); "
-          f"{rec_s * 1e3:.1f} ms recording every step")
+          f"{rec_s * 1e3:.1f} ms recording every step; CPU time {single_cpu * 1e3:.1f} ms "
+          f"(median of {2 * rep})")
     for ctrl in ("pi", "asmc"):
         for design in ("beam", "bristle"):
             s2 = get_scenario("paper-section7", controller=ctrl, design_model=design)
@@ -220,7 +232,7 @@ def main(argv=None):
     def agree(T, V):
         return abs(V[-1] / np.interp(T[-1], rec["time_s"], rec["speed_m_s"]) - 1.0)
 
-    for method in ("LSODA", "RK45"):
+    for method in ("LSODA",) if args.quick else ("LSODA", "RK45"):
         t, (T, V) = best(lambda: bl.run_solve_ivp(P, horizon, method=method), 1)
         rows.append((f"solve_ivp {method} per 1 ms sample", t / (T.size - 1)))
         print(f"  solve_ivp {method}: speed at {T[-1]:.1f} s within {agree(T, V):.1e} of the "
@@ -263,13 +275,54 @@ def main(argv=None):
           f"lock step {1000 * ns / t_np:.3g} steps/s, numba prange per run "
           f"{1000 * ns / t_nb:.3g} steps/s (same final speeds: "
           f"{np.allclose(vn, vb, rtol=1e-9)})")
+    solve_ivp_ratio = dict(rows)["solve_ivp LSODA per 1 ms sample"] / per_step_batch
 
-    print(f"\n(ratio_vs_baseline: fastest baseline time per step, one thread / 2-thread batch "
-          f"wall time per simulated step; single_engine_ratio_vs_baseline: the same for one "
+    # ---------------------------------------------------------------- (e) the honest ratio
+    workers = numba.get_num_threads()
+    print(f"\n(e) the full model (ASMC-bristle, the {n} Monte-Carlo runs of (b)) as a NumPy "
+          f"lock-step batch on {workers} worker processes, side by side, against the engine's "
+          f"batch on {workers} threads")
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers) as pool:
+        bl.run_numpy_batch_workers(scenarios[:2 * workers], pool, workers)  # start the workers
+        np_metrics, t_np_full = bl.run_numpy_batch_workers(scenarios, pool, workers)
+    np_steps = float(np_metrics["steps"].sum())
+    numpy_sps = np_steps / t_np_full
+    dev = {}
+    for name in ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s"):
+        ref_col = m[:, METRICS.index(name)]
+        dev[name] = float(np.nanmax(np.abs(np_metrics[name] / ref_col - 1.0)))
+    same_steps = bool(np.array_equal(np_metrics["steps"], m[:, STEPS]))
+    agree_ok = same_steps and max(dev.values()) <= AGREEMENT
+    print(f"  NumPy lock step: {t_np_full:.1f} s (slowest worker) for {np_steps:.3g} steps -> "
+          f"{numpy_sps:.3g} steps/s; agreement with the engine: steps equal {same_steps}, "
+          f"largest relative deviation "
+          + ", ".join(f"{k} {v:.1e}" for k, v in dev.items())
+          + f" (tolerance {AGREEMENT:g}: {'met' if agree_ok else 'NOT MET'})")
+    t_ode, (T, V) = best(lambda: bl.run_ode_reused(P, horizon / 2), 1)
+    ode_per_step = t_ode / (T.size - 1)
+    print(f"  one reused scipy.integrate.ode('lsoda') on the simpler PI model: "
+          f"{ode_per_step * 1e6:.1f} us/step ({1 / ode_per_step:.3g} steps/s per worker, "
+          f"{workers / ode_per_step:.3g} on {workers}): slower than the NumPy batch, so the "
+          f"NumPy batch is the baseline")
+    ratio = batch_sps / numpy_sps if agree_ok else float("nan")
+    cpu_s = single_cpu
+    print(f"\n(ratio_vs_baseline: engine batch steps/s on {workers} threads / NumPy lock-step "
+          f"batch of the same full model on {workers} worker processes, same runs, same "
+          f"process; ratio_vs_solve_ivp: solve_ivp LSODA one thread time per step / 2-thread "
+          f"batch wall time per simulated step (stage 1's ratio); "
+          f"single_engine_ratio_vs_baseline: the fastest one-thread scalar baseline / one "
           f"engine run on one thread)\nsingle_engine_ratio_vs_baseline="
           f"{fastest / per_step_single:.0f}")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
     print(f"single_case_s={single_s:.4f} batch_steps_per_s={batch_sps:.4g} "
-          f"ratio_vs_baseline={ratio:.0f}")
+          f"single_case_cpu_s={cpu_s:.4f} numpy_baseline_steps_per_s={numpy_sps:.4g} "
+          f"ratio_vs_solve_ivp={solve_ivp_ratio:.0f} ratio_vs_baseline={ratio:.2f}")
+
+
+AGREEMENT = 1e-12
+"""Largest relative deviation of the NumPy baseline's metrics from the engine's."""
 
 
 if __name__ == "__main__":
