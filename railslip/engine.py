@@ -45,7 +45,8 @@ from railslip.slip import slip_ratio
 # The generated dispatchers (see the module docstring); None until compiled.
 adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
-KERNELS = ("_segment", "run_kernel", "_one", "batch_serial", "steady_array", "steady_peak")
+KERNELS = ("_segment", "run_tabled", "run_kernel", "time_tables", "_one", "batch_serial",
+           "steady_array", "steady_peak")
 """Functions compiled as single-threaded kernels."""
 PARALLEL_KERNELS = ("batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
@@ -115,6 +116,9 @@ C_MU_OBS = CHANNELS.index("adhesion_coefficient_estimate")
 C_ADH_STATE = CHANNELS.size                 # the adhesion model's state slot
 C_CTRL_STATE = CHANNELS.size + 1            # the controller's state slots
 N_METRICS = METRICS.size
+# columns of the batch's time tables (time_tables)
+T_VISCOUS, T_DECAY, T_SINE = 0, 1, 2
+N_TABLES = 3
 
 
 def _segment(schedule, t, current):
@@ -129,11 +133,25 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
                act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics):
     """Simulate one braking run; fill ``metrics`` and ``record``; return rows recorded.
 
+    See :func:`run_tabled` (this is it without time tables).
+    """
+    return run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise,
+                      wheel_noise, act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record,
+                      metrics, np.empty((0, N_TABLES)))
+
+
+def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wheel_noise,
+               act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics, tables):
+    """Simulate one braking run; fill ``metrics`` and ``record``; return rows recorded.
+
     The packed arrays follow :mod:`railslip.layouts`. ``record`` is a preallocated
     ``(rows, RECORD_WIDTH)`` array (rows may be 0 for metrics only).
     ``ctrl_adh_kind`` is the design model's kind (-1: none). ``speed_noise`` / ``wheel_noise`` are per-sample sensor noise
     (empty for ideal sensors); ``noise`` is the random adhesion force [N] held for
-    ``run_p[R_NOISE_DT]`` seconds per value.
+    ``run_p[R_NOISE_DT]`` seconds per value. ``tables`` (:func:`time_tables`) holds
+    B(t), exp(-p t) and sin(2 pi f t) of the first ``tables.shape[0]`` samples, the
+    same for every run of a batch; the values are those computed here otherwise,
+    bit for bit.
     """
     dt = run_p[R_DT]
     t_max = run_p[R_TMAX]
@@ -178,6 +196,7 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     rows = 0
     max_rows = record.shape[0]
     n_steps = int(np.ceil(t_max / dt - 1e-9))
+    n_tabled = tables.shape[0]
     k = 0
     for k in range(n_steps):
         t = k * dt
@@ -187,7 +206,11 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         level = schedule[seg, S_LEVEL]
         lam_ref = schedule[seg, S_SLIPREF]
         ctrl_level = schedule[seg, S_CTRL_LEVEL]
-        viscous = viscous_coefficient(plant_p[P_B0], plant_p[P_BGROWTH], t)
+        tabled = k < n_tabled
+        if tabled:
+            viscous = tables[k, T_VISCOUS]
+        else:
+            viscous = viscous_coefficient(plant_p[P_B0], plant_p[P_BGROWTH], t)
 
         # 2. sensors
         v_m = v + (speed_noise[k] if speed_noise.size > 0 else 0.0)
@@ -210,8 +233,11 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
                                                  t_cap)
         torque = actuator_step(act_buffer, k, act_state, command, t_cap, lag_f, lag_m)
         ta_obs = observer_step(obs_state, w_m, torque, inertia, plant_p[P_B0], tau_obs, dt)
-        t_dist = disturbance_torque(plant_p[P_TD_RATIO], plant_p[P_TD_DECAY],
-                                    plant_p[P_TD_FREQ], t, torque)
+        if tabled:  # disturbance_torque's product, in its order
+            t_dist = plant_p[P_TD_RATIO] * torque * tables[k, T_DECAY] * tables[k, T_SINE]
+        else:
+            t_dist = disturbance_torque(plant_p[P_TD_RATIO], plant_p[P_TD_DECAY],
+                                        plant_p[P_TD_FREQ], t, torque)
 
         # 4. adhesion and plant
         j = int(t / noise_dt + 1e-9)
@@ -422,17 +448,51 @@ def steady_peak(kind, p, grid, speed, normal_force, rail_level, xatol, maxiter):
 # The batch engine (railslip.batch) packs many runs' inputs end to end with
 # offsets; each iteration slices one run's inputs out and runs run_kernel.
 
+def time_tables(run_p, plant_p):
+    """B(t) = B_0 exp(b t), exp(-p t) and sin(2 pi f t) at the samples ``t = k dt`` of a batch.
+
+    They depend on time only, not on the run, when all runs share ``dt``, ``B_0``,
+    ``b``, ``p`` and ``f`` (a Monte-Carlo study varies none of them); then each run
+    reads them instead of computing two exponentials and a sine per step. The
+    values are computed by the same expressions as in :func:`run_tabled`
+    (:func:`railslip.plant.viscous_coefficient`, :func:`railslip.plant.disturbance_torque`),
+    so they are the same numbers. Returns a ``(samples, N_TABLES)`` array, with no
+    rows when the runs differ in any of these.
+    """
+    n_runs = run_p.shape[0]
+    if n_runs < 2:
+        return np.empty((0, N_TABLES))
+    n = 0
+    for i in range(n_runs):
+        if (run_p[i, R_DT] != run_p[0, R_DT] or plant_p[i, P_B0] != plant_p[0, P_B0]
+                or plant_p[i, P_BGROWTH] != plant_p[0, P_BGROWTH]
+                or plant_p[i, P_TD_DECAY] != plant_p[0, P_TD_DECAY]
+                or plant_p[i, P_TD_FREQ] != plant_p[0, P_TD_FREQ]):
+            return np.empty((0, N_TABLES))
+        n = max(n, int(np.ceil(run_p[i, R_TMAX] / run_p[i, R_DT] - 1e-9)))
+    dt = run_p[0, R_DT]
+    b0, growth = plant_p[0, P_B0], plant_p[0, P_BGROWTH]
+    decay, frequency = plant_p[0, P_TD_DECAY], plant_p[0, P_TD_FREQ]
+    out = np.empty((n, N_TABLES))
+    for k in range(n):
+        t = k * dt
+        out[k, T_VISCOUS] = viscous_coefficient(b0, growth, t)
+        out[k, T_DECAY] = np.exp(-decay * t)
+        out[k, T_SINE] = np.sin(2.0 * np.pi * frequency * t)
+    return out
+
+
 def _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise, noise_off,
          speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p, ctrl_off,
-         ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows):
-    rows[i] = run_kernel(run_p[i], plant_p[i], schedule[sched_off[i]:sched_off[i + 1]],
+         ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows, tables):
+    rows[i] = run_tabled(run_p[i], plant_p[i], schedule[sched_off[i]:sched_off[i + 1]],
                          adh_kind[i], adh_p[adh_off[i]:adh_off[i + 1]],
                          noise[noise_off[i]:noise_off[i + 1]],
                          speed_noise[sn_off[i]:sn_off[i + 1]],
                          wheel_noise[wn_off[i]:wn_off[i + 1]], act_p[i], ctrl_kind[i],
                          ctrl_p[ctrl_off[i]:ctrl_off[i + 1]], ctrl_adh_kind[i],
                          ctrl_adh_p[cadh_off[i]:cadh_off[i + 1]],
-                         record[rec_off[i]:rec_off[i + 1]], metrics[i])
+                         record[rec_off[i]:rec_off[i + 1]], metrics[i], tables)
 
 
 def batch_parallel(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
@@ -440,10 +500,12 @@ def batch_parallel(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off
                    ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
                    metrics, rows):
     """All runs of a batch, one run per ``prange`` iteration."""
+    tables = time_tables(run_p, plant_p)
     for i in numba.prange(run_p.shape[0]):
         _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
              noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
-             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
+             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows,
+             tables)
 
 
 def batch_serial(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
@@ -451,7 +513,9 @@ def batch_serial(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, 
                  ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
                  metrics, rows):
     """All runs of a batch in the calling thread (releases the GIL; for worker pools)."""
+    tables = time_tables(run_p, plant_p)
     for i in range(run_p.shape[0]):
         _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
              noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
-             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
+             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows,
+             tables)
