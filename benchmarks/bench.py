@@ -12,15 +12,23 @@
     against the same model compiled per run. Times are the best of repeats
     (shared machines drift); ratios are taken within this process.
 
-The last line is ``single_case_s=<s> batch_steps_per_s=<steps/s> ratio_vs_baseline=<x>``:
-the warm single case, the batch engine's simulated controller steps per second on
-the 1,000 Monte-Carlo runs, and the fastest baseline's time per step (one
-thread) over the batch engine's wall time per simulated step (all threads; a
-throughput ratio, not a per-thread speed-up) on the same PI-bristle case. The
-line before it, ``single_engine_ratio_vs_baseline=<x>``, is the same ratio for
-one engine run on one thread.
+(e) the honest ratio: the same Monte-Carlo runs as a NumPy lock-step batch of the
+    full model (benchmarks/baseline.py, ``run_numpy_full``) on as many worker
+    processes as numba has threads, checked against the engine's metrics.
+
+The last line is ``single_case_s=<s> batch_steps_per_s=<steps/s> single_case_cpu_s=<s>
+numpy_baseline_steps_per_s=<steps/s> ratio_vs_solve_ivp=<x> ratio_vs_baseline=<x>``:
+the warm single case (best wall time, and the median CPU time), the batch
+engine's simulated controller steps per second on the Monte-Carlo runs, the NumPy
+baseline's on the same runs and workers, stage 1's ratio (one-thread
+``solve_ivp`` on the simpler PI-bristle model, time per step, over the batch's
+wall time per step) and ``ratio_vs_baseline`` = engine batch / NumPy batch of the
+same model on the same number of workers (``nan`` if they disagree beyond
+``AGREEMENT``). The 4-axle vehicle's line comes before it. docs/performance.md
+says what each ratio divides.
 """
 import argparse
+import multiprocessing
 import os
 import platform
 import subprocess
@@ -284,7 +292,7 @@ def main(argv=None):
           f"batch on {workers} threads")
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(workers) as pool:
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         bl.run_numpy_batch_workers(scenarios[:2 * workers], pool, workers)  # start the workers
         np_metrics, t_np_full = bl.run_numpy_batch_workers(scenarios, pool, workers)
     np_steps = float(np_metrics["steps"].sum())
