@@ -29,9 +29,10 @@ from .components import ADHESION_LIMIT_ARGS, ADHESION_MODELS, ADHESION_STEADY_AR
 
 INLINE = "_inline_kernel"
 """Decorator of the dispatchers the loops call at every step (``adhesion_step``,
-``adhesion_limit``, ``controller_step``): :func:`railslip._numba.step_kernel`, bound
-into the generated module under this name, so numba inlines the dispatch and the
-component's step into the loop (no call with array arguments per step)."""
+``adhesion_limit``, ``controller_step``) in a template that sets ``INLINE_DISPATCH =
+True``: :func:`railslip._numba.step_kernel`, bound into the generated module under
+this name, so numba inlines the dispatch and the component's step into the loop (no
+call with array arguments per step)."""
 _LOCK = LOCK  # one lock with the registries: the key and the registries read together
 _COMPILED = {}
 
@@ -55,6 +56,10 @@ def generate(template=None):
     (default :mod:`railslip.engine`)."""
     template = template or _engine_module
     bindings = {INLINE: step_kernel}
+    # a template opts in (railslip.engine, railslip.stepping); the others call the
+    # dispatchers (the vehicle engine, with a call site per axle, compiled 1.8x slower
+    # with them inlined: docs/performance.md)
+    step_decorator = INLINE if getattr(template, "INLINE_DISPATCH", False) else "kernel"
     adh_step, adh_steady, adh_limit, ctrl_step = [], [], [], []
     for cls in ADHESION_MODELS.classes():
         a, b = f"_adhesion_step_{cls.kind}", f"_adhesion_steady_{cls.kind}"
@@ -75,13 +80,13 @@ def generate(template=None):
         f"# adhesion models: {names}",
         f"# controllers: {cnames}",
         "",
-        _dispatcher("adhesion_step", ADHESION_STEP_ARGS, 4, adh_step, INLINE),
+        _dispatcher("adhesion_step", ADHESION_STEP_ARGS, 4, adh_step, step_decorator),
         "",
         _dispatcher("adhesion_steady", ADHESION_STEADY_ARGS, 1, adh_steady),
         "",
-        _dispatcher("adhesion_limit", ADHESION_LIMIT_ARGS, 1, adh_limit, INLINE),
+        _dispatcher("adhesion_limit", ADHESION_LIMIT_ARGS, 1, adh_limit, step_decorator),
         "",
-        _dispatcher("controller_step", CONTROLLER_STEP_ARGS, 3, ctrl_step, INLINE),
+        _dispatcher("controller_step", CONTROLLER_STEP_ARGS, 3, ctrl_step, step_decorator),
         "",
         "# the engine's loops, compiled against the dispatchers above",
     ]

@@ -50,6 +50,8 @@ KERNELS = ("_segment", "run_tabled", "run_kernel", "time_tables", "_one", "batch
 """Functions compiled as single-threaded kernels."""
 PARALLEL_KERNELS = ("batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
+INLINE_DISPATCH = True
+"""The generated per-step dispatchers are inlined into these loops (railslip.dispatch)."""
 
 # ---------------------------------------------------------------- layouts
 # slot indices, generated from railslip.layouts (names written once there)

@@ -59,6 +59,8 @@ KERNELS = ("_segment", "_n_steps", "_sense", "initial_state", "advance", "state_
            "_advance_one", "_reset_one", "advance_batch_serial")
 """Functions compiled as single-threaded kernels (see :mod:`railslip.engine`)."""
 PARALLEL_KERNELS = ("advance_batch",)
+INLINE_DISPATCH = True
+"""The generated per-step dispatchers are inlined into these loops (railslip.dispatch)."""
 
 
 def _kernels():
