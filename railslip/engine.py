@@ -45,10 +45,13 @@ from railslip.slip import slip_ratio
 # The generated dispatchers (see the module docstring); None until compiled.
 adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
-KERNELS = ("_segment", "run_kernel", "_one", "batch_serial", "steady_array")
+KERNELS = ("_segment", "run_tabled", "run_kernel", "time_tables", "_one", "batch_serial",
+           "steady_array", "steady_peak")
 """Functions compiled as single-threaded kernels."""
 PARALLEL_KERNELS = ("batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
+INLINE_DISPATCH = True
+"""The generated per-step dispatchers are inlined into these loops (railslip.dispatch)."""
 
 # ---------------------------------------------------------------- layouts
 # slot indices, generated from railslip.layouts (names written once there)
@@ -115,6 +118,9 @@ C_MU_OBS = CHANNELS.index("adhesion_coefficient_estimate")
 C_ADH_STATE = CHANNELS.size                 # the adhesion model's state slot
 C_CTRL_STATE = CHANNELS.size + 1            # the controller's state slots
 N_METRICS = METRICS.size
+# columns of the batch's time tables (time_tables)
+T_VISCOUS, T_DECAY, T_SINE = 0, 1, 2
+N_TABLES = 3
 
 
 def _segment(schedule, t, current):
@@ -129,11 +135,25 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
                act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics):
     """Simulate one braking run; fill ``metrics`` and ``record``; return rows recorded.
 
+    See :func:`run_tabled` (this is it without time tables).
+    """
+    return run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise,
+                      wheel_noise, act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record,
+                      metrics, np.empty((0, N_TABLES)))
+
+
+def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wheel_noise,
+               act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics, tables):
+    """Simulate one braking run; fill ``metrics`` and ``record``; return rows recorded.
+
     The packed arrays follow :mod:`railslip.layouts`. ``record`` is a preallocated
     ``(rows, RECORD_WIDTH)`` array (rows may be 0 for metrics only).
     ``ctrl_adh_kind`` is the design model's kind (-1: none). ``speed_noise`` / ``wheel_noise`` are per-sample sensor noise
     (empty for ideal sensors); ``noise`` is the random adhesion force [N] held for
-    ``run_p[R_NOISE_DT]`` seconds per value.
+    ``run_p[R_NOISE_DT]`` seconds per value. ``tables`` (:func:`time_tables`) holds
+    B(t), exp(-p t) and sin(2 pi f t) of the first ``tables.shape[0]`` samples, the
+    same for every run of a batch; the values are those computed here otherwise,
+    bit for bit.
     """
     dt = run_p[R_DT]
     t_max = run_p[R_TMAX]
@@ -178,6 +198,7 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     rows = 0
     max_rows = record.shape[0]
     n_steps = int(np.ceil(t_max / dt - 1e-9))
+    n_tabled = tables.shape[0]
     k = 0
     for k in range(n_steps):
         t = k * dt
@@ -187,7 +208,11 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         level = schedule[seg, S_LEVEL]
         lam_ref = schedule[seg, S_SLIPREF]
         ctrl_level = schedule[seg, S_CTRL_LEVEL]
-        viscous = viscous_coefficient(plant_p[P_B0], plant_p[P_BGROWTH], t)
+        tabled = k < n_tabled
+        if tabled:
+            viscous = tables[k, T_VISCOUS]
+        else:
+            viscous = viscous_coefficient(plant_p[P_B0], plant_p[P_BGROWTH], t)
 
         # 2. sensors
         v_m = v + (speed_noise[k] if speed_noise.size > 0 else 0.0)
@@ -210,8 +235,11 @@ def run_kernel(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
                                                  t_cap)
         torque = actuator_step(act_buffer, k, act_state, command, t_cap, lag_f, lag_m)
         ta_obs = observer_step(obs_state, w_m, torque, inertia, plant_p[P_B0], tau_obs, dt)
-        t_dist = disturbance_torque(plant_p[P_TD_RATIO], plant_p[P_TD_DECAY],
-                                    plant_p[P_TD_FREQ], t, torque)
+        if tabled:  # disturbance_torque's product, in its order
+            t_dist = plant_p[P_TD_RATIO] * torque * tables[k, T_DECAY] * tables[k, T_SINE]
+        else:
+            t_dist = disturbance_torque(plant_p[P_TD_RATIO], plant_p[P_TD_DECAY],
+                                        plant_p[P_TD_FREQ], t, torque)
 
         # 4. adhesion and plant
         j = int(t / noise_dt + 1e-9)
@@ -314,21 +342,159 @@ def steady_array(kind, p, slip_ratio, speed, normal_force, rail_level):
     return out
 
 
+def steady_peak(kind, p, grid, speed, normal_force, rail_level, xatol, maxiter):
+    """Slip ratio and coefficient of the maximum of the steady curve at ``speed``.
+
+    The search of :meth:`railslip.adhesion.AdhesionModel.peak`, compiled: the
+    largest value on ``grid`` (slip ratios), then the bounded Brent search between
+    its neighbours, step for step the algorithm of
+    ``scipy.optimize.minimize_scalar(method="bounded")`` (scipy's
+    ``_minimize_scalar_bounded``, the same floating-point operations in the same
+    order), so it returns scipy's result bit for bit (tests/test_adhesion.py).
+    Returns ``(slip_ratio_at_peak, mu_peak, converged)``.
+    """
+    best = 0
+    best_mu = -np.inf
+    for i in range(grid.size):
+        lam = grid[i]
+        mu = adhesion_steady(kind, p, lam * speed, (1.0 - lam) * speed, speed, normal_force,
+                             rail_level)
+        if np.isnan(mu):  # np.argmax: the first NaN
+            best = i
+            break
+        if mu > best_mu or i == 0:
+            best = i
+            best_mu = mu
+    a = grid[max(best - 1, 0)]
+    b = grid[min(best + 1, grid.size - 1)]
+    sqrt_eps = np.sqrt(2.2e-16)
+    golden_mean = 0.5 * (3.0 - np.sqrt(5.0))
+    fulc = a + golden_mean * (b - a)
+    nfc = fulc
+    xf = fulc
+    rat = 0.0
+    e = 0.0
+    x = xf
+    fx = -adhesion_steady(kind, p, x * speed, (1.0 - x) * speed, speed, normal_force, rail_level)
+    num = 1
+    fu = np.inf
+    ffulc = fx
+    fnfc = fx
+    xm = 0.5 * (a + b)
+    tol1 = sqrt_eps * np.abs(xf) + xatol / 3.0
+    tol2 = 2.0 * tol1
+    flag = 0
+    while np.abs(xf - xm) > (tol2 - 0.5 * (b - a)):
+        golden = True
+        if np.abs(e) > tol1:  # parabolic fit
+            golden = False
+            r = (xf - nfc) * (fx - ffulc)
+            q = (xf - fulc) * (fx - fnfc)
+            pp = (xf - fulc) * q - (xf - nfc) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                pp = -pp
+            q = np.abs(q)
+            r = e
+            e = rat
+            if (np.abs(pp) < np.abs(0.5 * q * r)) and (pp > q * (a - xf)) and (pp < q * (b - xf)):
+                rat = (pp + 0.0) / q
+                x = xf + rat
+                if ((x - a) < tol2) or ((b - x) < tol2):
+                    si = np.sign(xm - xf) + (1.0 if (xm - xf) == 0 else 0.0)
+                    rat = tol1 * si
+            else:
+                golden = True
+        if golden:  # golden-section step
+            if xf >= xm:
+                e = a - xf
+            else:
+                e = b - xf
+            rat = golden_mean * e
+        si = np.sign(rat) + (1.0 if rat == 0 else 0.0)
+        step = np.abs(rat)
+        x = xf + si * (tol1 if step < tol1 else step)  # np.maximum(|rat|, tol1)
+        fu = -adhesion_steady(kind, p, x * speed, (1.0 - x) * speed, speed, normal_force,
+                              rail_level)
+        num += 1
+        if fu <= fx:
+            if x >= xf:
+                a = xf
+            else:
+                b = xf
+            fulc, ffulc = nfc, fnfc
+            nfc, fnfc = xf, fx
+            xf, fx = x, fu
+        else:
+            if x < xf:
+                a = x
+            else:
+                b = x
+            if (fu <= fnfc) or (nfc == xf):
+                fulc, ffulc = nfc, fnfc
+                nfc, fnfc = x, fu
+            elif (fu <= ffulc) or (fulc == xf) or (fulc == nfc):
+                fulc, ffulc = x, fu
+        xm = 0.5 * (a + b)
+        tol1 = sqrt_eps * np.abs(xf) + xatol / 3.0
+        tol2 = 2.0 * tol1
+        if num >= maxiter:
+            flag = 1
+            break
+    if np.isnan(xf) or np.isnan(fx) or np.isnan(fu):
+        flag = 2
+    return xf, -fx, flag == 0
+
+
 # ---------------------------------------------------------------- batches
 # The batch engine (railslip.batch) packs many runs' inputs end to end with
 # offsets; each iteration slices one run's inputs out and runs run_kernel.
 
+def time_tables(run_p, plant_p):
+    """B(t) = B_0 exp(b t), exp(-p t) and sin(2 pi f t) at the samples ``t = k dt`` of a batch.
+
+    They depend on time only, not on the run, when all runs share ``dt``, ``B_0``,
+    ``b``, ``p`` and ``f`` (a Monte-Carlo study varies none of them); then each run
+    reads them instead of computing two exponentials and a sine per step. The
+    values are computed by the same expressions as in :func:`run_tabled`
+    (:func:`railslip.plant.viscous_coefficient`, :func:`railslip.plant.disturbance_torque`),
+    so they are the same numbers. Returns a ``(samples, N_TABLES)`` array, with no
+    rows when the runs differ in any of these.
+    """
+    n_runs = run_p.shape[0]
+    if n_runs < 2:
+        return np.empty((0, N_TABLES))
+    n = 0
+    for i in range(n_runs):
+        if (run_p[i, R_DT] != run_p[0, R_DT] or plant_p[i, P_B0] != plant_p[0, P_B0]
+                or plant_p[i, P_BGROWTH] != plant_p[0, P_BGROWTH]
+                or plant_p[i, P_TD_DECAY] != plant_p[0, P_TD_DECAY]
+                or plant_p[i, P_TD_FREQ] != plant_p[0, P_TD_FREQ]):
+            return np.empty((0, N_TABLES))
+        n = max(n, int(np.ceil(run_p[i, R_TMAX] / run_p[i, R_DT] - 1e-9)))
+    dt = run_p[0, R_DT]
+    b0, growth = plant_p[0, P_B0], plant_p[0, P_BGROWTH]
+    decay, frequency = plant_p[0, P_TD_DECAY], plant_p[0, P_TD_FREQ]
+    out = np.empty((n, N_TABLES))
+    for k in range(n):
+        t = k * dt
+        out[k, T_VISCOUS] = viscous_coefficient(b0, growth, t)
+        out[k, T_DECAY] = np.exp(-decay * t)
+        out[k, T_SINE] = np.sin(2.0 * np.pi * frequency * t)
+    return out
+
+
 def _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise, noise_off,
          speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p, ctrl_off,
-         ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows):
-    rows[i] = run_kernel(run_p[i], plant_p[i], schedule[sched_off[i]:sched_off[i + 1]],
+         ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows, tables):
+    rows[i] = run_tabled(run_p[i], plant_p[i], schedule[sched_off[i]:sched_off[i + 1]],
                          adh_kind[i], adh_p[adh_off[i]:adh_off[i + 1]],
                          noise[noise_off[i]:noise_off[i + 1]],
                          speed_noise[sn_off[i]:sn_off[i + 1]],
                          wheel_noise[wn_off[i]:wn_off[i + 1]], act_p[i], ctrl_kind[i],
                          ctrl_p[ctrl_off[i]:ctrl_off[i + 1]], ctrl_adh_kind[i],
                          ctrl_adh_p[cadh_off[i]:cadh_off[i + 1]],
-                         record[rec_off[i]:rec_off[i + 1]], metrics[i])
+                         record[rec_off[i]:rec_off[i + 1]], metrics[i], tables)
 
 
 def batch_parallel(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
@@ -336,10 +502,12 @@ def batch_parallel(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off
                    ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
                    metrics, rows):
     """All runs of a batch, one run per ``prange`` iteration."""
+    tables = time_tables(run_p, plant_p)
     for i in numba.prange(run_p.shape[0]):
         _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
              noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
-             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
+             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows,
+             tables)
 
 
 def batch_serial(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
@@ -347,7 +515,9 @@ def batch_serial(run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, 
                  ctrl_p, ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off,
                  metrics, rows):
     """All runs of a batch in the calling thread (releases the GIL; for worker pools)."""
+    tables = time_tables(run_p, plant_p)
     for i in range(run_p.shape[0]):
         _one(i, run_p, plant_p, schedule, sched_off, adh_kind, adh_p, adh_off, noise,
              noise_off, speed_noise, sn_off, wheel_noise, wn_off, act_p, ctrl_kind, ctrl_p,
-             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows)
+             ctrl_off, ctrl_adh_kind, ctrl_adh_p, cadh_off, record, rec_off, metrics, rows,
+             tables)
