@@ -177,3 +177,53 @@ def plant_step(speed, wheel_speed, mass, inertia, radius, viscous, normal_force,
         dsig = dv - dw * radius
     return (speed + dv, wheel_speed + dw, dsig, normal_force * mu_star + slope * dsig,
             random_force)
+
+
+def random_force_count(max_time, interval):
+    """Values of the random adhesion force a run of ``max_time`` [s] may read (one per
+    ``interval`` [s], the last one held at ``max_time``)."""
+    return int(np.ceil(max_time / interval)) + 1
+
+
+def random_force_sequence(seed, std, max_time, interval, horizon=None):
+    """The random adhesion force [N] of a run: N(0, ``std``) values, one per ``interval``.
+
+    Parameters
+    ----------
+    seed : numpy.random.SeedSequence
+        The stream of the random force (the first of the run seed's three children,
+        :func:`railslip.simulation.kernel_inputs`).
+    std : float
+        Standard deviation [N]; 0 gives an empty sequence (no random force).
+    max_time, interval : float
+        The run's longest time and the hold time of each value [s].
+    horizon : float, optional
+        Generate only the values of the first ``horizon`` seconds (at least one
+        value; never more than the whole run's). NumPy's ``Generator.normal``
+        draws value by value from one stream, so the shorter sequence is exactly
+        the first values of the whole one (tested); a batch that runs with it
+        must rerun with the whole sequence any run that reads beyond it
+        (:func:`random_force_reach`; :mod:`railslip.sweep.execute` does).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    if not std > 0:
+        return np.zeros(0)
+    n = random_force_count(max_time, interval)
+    if horizon is not None:
+        n = min(n, random_force_count(max(horizon, 0.0), interval))
+    return np.random.default_rng(seed).normal(0.0, std, n)
+
+
+def random_force_reach(steps, dt, interval):
+    """Index of the last random-force value a run of ``steps`` steps of ``dt`` [s] read.
+
+    The engine holds value ``int(t / interval + 1e-9)`` at step time ``t = k dt``
+    (:func:`railslip.engine.run_kernel`); the index grows with ``k``, so the last
+    step's is the largest. Same float operations as the kernel (no fastmath).
+    """
+    if steps <= 0:
+        return -1
+    return int((steps - 1) * dt / interval + 1e-9)

@@ -4,6 +4,7 @@ import numpy as np
 from .components import ADHESION_MODELS, CONTROLLERS, ComponentError
 from .layouts import ACTUATOR, CHANNELS, METRICS, PLANT, RECORD_WIDTH, RUN, STATUS_NONFINITE, \
     STATUS_TIMEOUT
+from .plant import random_force_sequence
 from .rules import check_record_size, check_run_size
 from .result import SimulationResult
 
@@ -28,12 +29,14 @@ def check_components(scenario):
     return design
 
 
-def kernel_inputs(scenario, record=True):
+def kernel_inputs(scenario, record=True, noise_horizon=None):
     """Everything :func:`railslip.engine.run_kernel` needs, as arrays and scalars.
 
     Returns a tuple in the kernel's argument order, without the ``record`` and
     ``metrics`` output arrays; used by :func:`simulate` and the batch engine.
-    The packed arrays follow :mod:`railslip.layouts`.
+    The packed arrays follow :mod:`railslip.layouts`. ``noise_horizon`` [s] generates
+    only the random force of the first seconds (a sweep's fast path,
+    :func:`railslip.plant.random_force_sequence`); a run that goes beyond it differs.
     """
     sc = scenario
     veh = sc.vehicle
@@ -58,11 +61,8 @@ def kernel_inputs(scenario, record=True):
                           "initial_speed": sc.initial_speed})
     schedule = sc.schedule()
     seeds = np.random.SeedSequence(int(sc.seed)).spawn(3)
-    n_noise = int(np.ceil(sc.max_time / sc.random_force_interval)) + 1
-    if sc.random_force_std > 0:
-        noise = np.random.default_rng(seeds[0]).normal(0.0, sc.random_force_std, n_noise)
-    else:
-        noise = np.zeros(0)
+    noise = random_force_sequence(seeds[0], sc.random_force_std, sc.max_time,
+                                  sc.random_force_interval, noise_horizon)
     n_steps = int(np.ceil(sc.max_time / dt - 1e-9))
     speed_noise = (np.random.default_rng(seeds[1]).normal(0.0, sc.sensors.speed_noise, n_steps)
                    if sc.sensors.speed_noise > 0 else np.zeros(0))

@@ -22,6 +22,7 @@ import pandas as pd
 
 from ..batch import PackedBatch, run_packed
 from ..layouts import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from ..plant import random_force_count, random_force_reach
 from ..simulation import kernel_inputs
 from .spec import MAX_SEED, plan_from_json
 from .vehicle_runs import PreparedVehicleChunk, run_vehicle_chunk
@@ -34,8 +35,27 @@ SUMMARY_METRICS = ("braking_distance_m", "braking_time_s", "braking_energy_N2m2s
 """Metrics summarised and plotted per group."""
 
 
+HORIZON_FACTOR = 1.25
+"""A chunk's runs get the random force of 1.25 times the longest run the plan has run
+so far [s] (``railslip.plant.random_force_sequence``); the first chunk gets all of it.
+
+The Section 7 runs read the random force of their first 25-90 s of a 200 s
+``max_time``: generating the whole sequence (20,001 values) for each was the
+largest cost of a run's preparation after the design model's peak search. A
+run that reads beyond its values is run again with the whole sequence
+(:func:`_rerun_long`), so every row is what the whole sequence gives, bit for
+bit; the horizon only moves the cost (measured in docs/sweeps.md)."""
+NOISE_MARGIN = 2
+"""Values of random force past the last one a run read that must still be in its
+short sequence for the run to be kept (a safety margin on the kernel's index)."""
+
+
 class PreparedChunk:
-    """Scenarios of a chunk, packed for the batch engine, plus the rows of failed builds."""
+    """Scenarios of a chunk, packed for the batch engine, plus the rows of failed builds.
+
+    The runs get the random force of their first ``plan.noise_horizon`` seconds
+    only (:data:`HORIZON_FACTOR`); :func:`execute_chunk` reruns those that need more.
+    """
 
     def __init__(self, plan, indices):
         self.indices = [int(i) for i in indices]
@@ -44,10 +64,12 @@ class PreparedChunk:
         self.errors = []
         inputs, rows, self.ok = [], [], []
         self.seeds = []
+        self.scenarios = []  # of the built runs (positions self.ok)
+        self.horizon = getattr(plan, "noise_horizon", None)
         for run in self.runs:
             try:
                 scenario, values = plan.scenario(run.values)
-                inp, r = kernel_inputs(scenario, record=False)
+                inp, r = kernel_inputs(scenario, record=False, noise_horizon=self.horizon)
             except (ValueError, TypeError, MemoryError, OverflowError) as exc:
                 self.values.append(run.values)
                 self.errors.append(f"{type(exc).__name__}: {exc}")
@@ -57,6 +79,7 @@ class PreparedChunk:
             self.errors.append(None)
             self.seeds.append(scenario.seed)
             self.ok.append(len(self.values) - 1)
+            self.scenarios.append(scenario)
             inputs.append(inp)
             rows.append(r)
         self.packed = PackedBatch(inputs, rows)
@@ -83,6 +106,41 @@ def _one_by_one(plan, prepared, parallel, threads):
     return metrics, failed
 
 
+def _rerun_long(prepared, metrics, parallel, threads):
+    """Run again, with the whole random-force sequence, the runs that read past their
+    short one; returns how many (``metrics`` is updated in place)."""
+    steps = METRICS.index("steps")
+    off = prepared.packed.noise_off
+    long_runs = []
+    for k, sc in enumerate(prepared.scenarios):
+        have = int(off[k + 1] - off[k])
+        if have >= random_force_count(sc.max_time, sc.random_force_interval) \
+                or not sc.random_force_std > 0:
+            continue  # the whole sequence already
+        reach = random_force_reach(int(metrics[k, steps]), float(sc.dt),
+                                   sc.random_force_interval)
+        if reach + NOISE_MARGIN >= have or not np.isfinite(metrics[k, steps]):
+            long_runs.append(k)
+    if long_runs:
+        packed = PackedBatch(*zip(*[kernel_inputs(prepared.scenarios[k], record=False)
+                                    for k in long_runs]))
+        metrics[long_runs] = run_packed(packed, False, parallel, threads)[0]
+    return len(long_runs)
+
+
+def _grow_horizon(plan, prepared, metrics):
+    """Let the plan's later chunks generate the random force of 1.25 times the longest
+    run seen so far (:data:`HORIZON_FACTOR`)."""
+    ends = metrics[:, METRICS.index("end_time_s")] if len(metrics) else np.zeros(0)
+    ends = ends[np.isfinite(ends)]
+    if not ends.size:
+        return
+    current = getattr(plan, "noise_horizon", None)
+    horizon = HORIZON_FACTOR * float(ends.max())
+    if current is None or horizon > current:
+        plan.noise_horizon = horizon
+
+
 def _seed_column(seeds):
     """Noise seeds as a nullable uint64 column (no float rounding above 2^53)."""
     ok = [s if isinstance(s, (int, np.integer)) and not isinstance(s, bool)
@@ -103,8 +161,10 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
         names = METRICS.names
         try:
             metrics, _, _ = run_packed(prepared.packed, False, parallel, threads)
+            prepared.reruns = _rerun_long(prepared, metrics, parallel, threads)
         except Exception:  # noqa: BLE001  (find the culprit runs and record them)
             metrics, failed = _one_by_one(plan, prepared, parallel, threads)
+        _grow_horizon(plan, prepared, metrics)
     elapsed = time.perf_counter() - t0
     full = np.full((n, len(names)), np.nan)
     if prepared.ok:

@@ -135,6 +135,7 @@ class SweepPlan:
             raise SpecError(f"{source}: noise_seed = 'per-run' conflicts with an axis on "
                             "run.seed; set noise_seed = 'base'")
         self._cache = {}
+        self._sections = {}
         try:
             self.base_scenario = build_scenario(self.kind, copy.deepcopy(self.base), "base")
             _check_size(quarter_of(self.base_scenario))
@@ -238,10 +239,9 @@ class SweepPlan:
             for p, v in values.items():
                 if tokens[p][0] in ("preset", "preset_options"):
                     _set(pre, tokens[p], v, p)
-            ref = self._reference(pre)
+            key, ref = self._reference(pre)
             for s in need:
-                _set(data, s.split("."),
-                     copy.deepcopy(_section_from_scenario(s, quarter_of(ref))), s)
+                _set(data, s.split("."), copy.deepcopy(self._section(key, ref, s)), s)
         if "actuator.dead_time" in values:
             dead = check_number("actuator.dead_time", values["actuator.dead_time"], low=0)
             dt = values.get("run.dt", (data.get("run") or {}).get("dt"))
@@ -267,13 +267,21 @@ class SweepPlan:
         return sc, values
 
     def _reference(self, data):
-        """Scenario of a base-like configuration, cached (grid points repeat)."""
+        """``(key, scenario)`` of a base-like configuration, cached (grid points repeat)."""
         key = json.dumps(data, sort_keys=True, default=str)
         if key not in self._cache:
             if len(self._cache) > 256:
                 self._cache.clear()
+                self._sections.clear()
             self._cache[key] = build_scenario(self.kind, data, "run")
-        return self._cache[key]
+        return key, self._cache[key]
+
+    def _section(self, key, ref, section):
+        """The preset's ``section`` of the reference ``key`` as a configuration writes it,
+        cached: written out once per reference, not once per run (the caller copies it)."""
+        if (key, section) not in self._sections:
+            self._sections[(key, section)] = _section_from_scenario(section, quarter_of(ref))
+        return self._sections[(key, section)]
 
     # ------------------------------------------------------------ validation
     def _validate_axes(self):
