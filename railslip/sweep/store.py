@@ -26,6 +26,7 @@ import shutil
 import uuid
 import warnings
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -36,6 +37,8 @@ except ImportError:  # pragma: no cover  (not POSIX: no lock)
     fcntl = None
 
 META_KEY = b"railslip.sweep"
+ROW_GROUP = 65536
+"""Rows per row group of a merged ``OUT`` (the merge holds at most about this many)."""
 
 
 class StoreError(ValueError):
@@ -270,10 +273,96 @@ class ChunkStore:
             raise StoreError(f"--out: cannot write {self.parts}: {exc.strerror or exc}") from None
 
     def finalize(self):
-        """Merge the parts into ``out`` once every run is present; returns the table."""
+        """Merge the parts into ``out`` once every run is present; returns the table.
+
+        The parts are streamed into ``out`` one at a time
+        (:class:`pyarrow.parquet.ParquetWriter`, row groups of :data:`ROW_GROUP`
+        rows), so the merge holds one part and one row group, not the whole
+        results (docs/sweeps.md). That needs parts that can be concatenated in
+        the order of their first run: one schema, runs increasing in each part
+        and the parts' run ranges disjoint, which is what a sweep writes. Parts a
+        resume with another chunk size interleaved, or duplicated runs (never
+        written by a sweep), are merged in memory as before. Either way ``out``
+        holds one row per run, sorted by ``run``, with the same values and types.
+        """
         if os.path.exists(self.out):  # finished earlier (parts left only by a kill)
             shutil.rmtree(self.parts, ignore_errors=True)
             return self.read()
+        parts = self._survey()
+        if parts is None:
+            self._merge_in_memory()
+        else:
+            self._merge_streamed(parts)
+        shutil.rmtree(self.parts, ignore_errors=True)
+        return self.read()
+
+    def _survey(self):
+        """``[(path, rows)]`` in run order if the parts can be streamed, else ``None``."""
+        found, schema = [], None
+        for path in self._part_files():
+            table = self._read_part(path)
+            if table is None:
+                continue
+            runs = table.column("run").to_numpy()
+            plain = table.schema.remove_metadata()
+            if schema is None:
+                schema = plain
+            if not plain.equals(schema) or (runs.size > 1 and np.any(np.diff(runs) <= 0)):
+                return None
+            if runs.size:
+                found.append((int(runs[0]), int(runs[-1]), path, runs.size))
+            del table
+        found.sort()
+        for (_, last, _, _), (first, _, _, _) in zip(found, found[1:]):
+            if first <= last:
+                return None
+        rows = sum(n for *_, n in found)
+        missing = self.total - rows
+        if missing:
+            raise StoreError(f"{missing} of {self.total} runs are missing; run the sweep again")
+        return [(path, n) for _, _, path, n in found]
+
+    def _final_metadata(self, schema):
+        md = dict(schema.metadata or {})
+        md[META_KEY] = json.dumps({"fingerprint": self.fingerprint, **self.meta},
+                                  default=str).encode()
+        return md
+
+    def _merge_streamed(self, parts):
+        folder = os.path.dirname(os.path.abspath(self.out))
+        tmp = os.path.join(folder, f".{os.path.basename(self.out)}.{uuid.uuid4().hex[:8]}.tmp")
+        writer, buffer, held = None, [], 0
+        try:
+            for path, _ in parts:
+                table = pq.read_table(path)
+                if writer is None:
+                    schema = table.schema.with_metadata(self._final_metadata(table.schema))
+                    writer = pq.ParquetWriter(tmp, schema)
+                buffer.append(table.replace_schema_metadata(schema.metadata))
+                held += table.num_rows
+                if held >= ROW_GROUP:
+                    writer.write_table(pa.concat_tables(buffer), row_group_size=ROW_GROUP)
+                    buffer, held = [], 0
+            if buffer:
+                writer.write_table(pa.concat_tables(buffer), row_group_size=ROW_GROUP)
+            if writer is None:  # no run at all (an empty sweep is refused earlier)
+                self._merge_in_memory()
+                return
+            writer.close()
+            writer = None
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.out)
+        except OSError as exc:
+            raise StoreError(f"--out: cannot write {self.out}: {exc.strerror or exc}") from None
+        finally:
+            if writer is not None:
+                writer.close()
+            if os.path.exists(tmp):
+                os.remove(tmp)
+
+    def _merge_in_memory(self):
+        """The general merge: every part in memory, sorted, duplicates dropped."""
         tables = [self._read_part(p) for p in self._part_files()]
         frames = [t.to_pandas() for t in tables if t is not None]
         df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({"run": []})
@@ -282,15 +371,11 @@ class ChunkStore:
         if missing:
             raise StoreError(f"{missing} of {self.total} runs are missing; run the sweep again")
         table = pa.Table.from_pandas(df, preserve_index=False)
-        md = dict(table.schema.metadata or {})
-        md[META_KEY] = json.dumps({"fingerprint": self.fingerprint, **self.meta},
-                                  default=str).encode()
         try:
-            _atomic_write_table(table.replace_schema_metadata(md), self.out)
+            _atomic_write_table(table.replace_schema_metadata(
+                self._final_metadata(table.schema)), self.out)
         except OSError as exc:
             raise StoreError(f"--out: cannot write {self.out}: {exc.strerror or exc}") from None
-        shutil.rmtree(self.parts, ignore_errors=True)
-        return df
 
     def read(self):
         """The finished results as a DataFrame."""
