@@ -5,6 +5,9 @@ conditions and the events that change them, the actuator, the sensors, the
 controller and the numerical settings. Named presets live in :data:`SCENARIOS`
 (``get_scenario("paper-section7", controller="asmc", design_model="bristle")``).
 """
+import contextlib
+import contextvars
+import copy
 from dataclasses import dataclass, field, replace
 from typing import Mapping, Optional, Tuple
 
@@ -224,17 +227,62 @@ class Scenario:
         return replace(self, **changes)
 
 
+_PRESET_CACHE = contextvars.ContextVar("railslip_preset_cache", default=None)
+
+
+@contextlib.contextmanager
+def preset_cache(store=None):
+    """Within the block, :func:`get_scenario` builds each preset once per options.
+
+    A trusted fast path for callers that build the same preset many times (a
+    sweep builds every run's configuration on its preset:
+    :mod:`railslip.sweep.execute`). The preset's Scenario is validated when it is
+    first built; later calls with the same name, the same options (plain numbers
+    and strings only; anything else is built afresh) and the same component
+    registries return a copy of it (its own ``rail_levels`` dict; the frozen
+    components are shared). Whatever a caller changes on it is validated as
+    always (``Scenario.replace`` runs the checks). ``store`` is the dict kept
+    between blocks (default: a new one). Outside such a block nothing is cached.
+    """
+    token = _PRESET_CACHE.set({} if store is None else store)
+    try:
+        yield _PRESET_CACHE.get()
+    finally:
+        _PRESET_CACHE.reset(token)
+
+
+def _cache_key(name, options):
+    from .components import ADHESION_MODELS, CONTROLLERS
+
+    plain = (str, int, float, bool, type(None))
+    if not all(type(v) in plain for v in options.values()):
+        return None
+    return (name, tuple(sorted(options.items())), ADHESION_MODELS.version,
+            CONTROLLERS.version)
+
+
 def get_scenario(name, **options):
-    """Build a registered scenario preset by name."""
+    """Build a registered scenario preset by name (once per options inside
+    :func:`preset_cache`)."""
     try:
         factory = SCENARIOS[name]
     except KeyError:
         raise ValueError(f"unknown scenario {name!r}; choose one of {sorted(SCENARIOS)}") from None
-    return factory(**options)
+    cache = _PRESET_CACHE.get()
+    key = _cache_key(name, options) if cache is not None else None
+    if key is None:
+        return factory(**options)
+    if key not in cache:
+        if len(cache) >= 64:
+            cache.clear()
+        cache[key] = factory(**options)
+    scenario = copy.copy(cache[key])
+    object.__setattr__(scenario, "rail_levels", dict(scenario.rail_levels))
+    return scenario
 
 
 __all__ = ["Event", "SCENARIOS", "Scenario", "get_controller", "get_scenario",
-           "register_scenario"]
+           "preset_cache", "register_scenario"]
 
 
 def scenario_to_dict(scenario):

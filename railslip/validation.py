@@ -31,14 +31,17 @@ def check_number(name, value, low=None, high=None, low_open=False, high_open=Fal
     low, high : float, optional
         Bounds; ``low_open`` / ``high_open`` make them strict.
     """
-    text = _range_text(low, high, low_open, high_open)
-    ok = (isinstance(value, numbers.Real) and not isinstance(value, bool)
-          and math.isfinite(value))
+    if type(value) is float or type(value) is int:  # the common case, without the ABC check
+        ok = math.isfinite(value)
+    else:
+        ok = (isinstance(value, numbers.Real) and not isinstance(value, bool)
+              and math.isfinite(value))
     if ok and low is not None:
         ok = value > low if low_open else value >= low
     if ok and high is not None:
         ok = value < high if high_open else value <= high
     if not ok:
+        text = _range_text(low, high, low_open, high_open)
         if isinstance(value, float) and math.isnan(value):
             raise ValueError(f"{name}: not a number (NaN); must be a finite number{text}")
         raise ValueError(f"{name}: must be a finite number{text}, got {value!r}")

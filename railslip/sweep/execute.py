@@ -22,6 +22,7 @@ import pandas as pd
 
 from ..batch import PackedBatch, run_packed
 from ..layouts import METRICS, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from ..scenario import preset_cache
 from ..plant import random_force_count, random_force_reach
 from ..simulation import kernel_inputs
 from .spec import MAX_SEED, plan_from_json
@@ -68,7 +69,8 @@ class PreparedChunk:
         self.horizon = getattr(plan, "noise_horizon", None)
         for run in self.runs:
             try:
-                scenario, values = plan.scenario(run.values)
+                with preset_cache(plan.preset_cache):
+                    scenario, values = plan.scenario(run.values)
                 inp, r = kernel_inputs(scenario, record=False, noise_horizon=self.horizon)
             except (ValueError, TypeError, MemoryError, OverflowError) as exc:
                 self.values.append(run.values)

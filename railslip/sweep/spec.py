@@ -136,6 +136,7 @@ class SweepPlan:
                             "run.seed; set noise_seed = 'base'")
         self._cache = {}
         self._sections = {}
+        self.preset_cache = {}  # presets built once (railslip.scenario.preset_cache)
         try:
             self.base_scenario = build_scenario(self.kind, copy.deepcopy(self.base), "base")
             _check_size(quarter_of(self.base_scenario))

@@ -264,7 +264,9 @@ class ChunkStore:
                                    os.path.join(self.parts, "manifest.json"))
             first = int(df["run"].min())
             name = f"part-{first:09d}-{uuid.uuid4().hex[:8]}.parquet"
-            table = pa.Table.from_pandas(df.reset_index(drop=True), preserve_index=False)
+            frame = df.reset_index(drop=True)
+            frame.attrs = {}  # timings of the chunk are not results (nor in OUT's metadata)
+            table = pa.Table.from_pandas(frame, preserve_index=False)
             md = dict(table.schema.metadata or {})
             md[META_KEY] = json.dumps({"fingerprint": self.fingerprint}).encode()
             _atomic_write_table(table.replace_schema_metadata(md),
