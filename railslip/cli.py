@@ -656,8 +656,10 @@ def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots,
     finally:
         if progress is not None:
             progress.stop()
+    t_outputs = time.perf_counter()
     summary, figures = write_sweep_outputs(plan, outcome, out, plots=not no_plots,
                                            fig_dir=fig_dir)
+    outputs_s = time.perf_counter() - t_outputs
     if not quiet:
         print_summary(con, plan, summary, outcome.counts)
     steps = float(outcome.results["steps"].fillna(0).sum())
@@ -668,6 +670,11 @@ def _sweep(plan, out, workers, scheduler, client, chunk_size, fig_dir, no_plots,
         con.print(f"({steps / max(outcome.wall_s, 1e-9):.3g} simulated steps/s over the "
                   "whole sweep, including the runs found stored)" if outcome.skipped else
                   f"({steps / max(outcome.wall_s, 1e-9):.3g} simulated steps/s)")
+    if outcome.computed and not quiet:  # where the time went (docs/sweeps.md)
+        con.print(f"time: preparing runs {outcome.prepare_s:.2f} s, kernel {outcome.kernel_s:.2f} s"
+                  f" ({outcome.reruns} run(s) rerun with their whole random force), storing "
+                  f"chunks {outcome.store_s:.2f} s, merge {outcome.merge_s:.2f} s, summary and "
+                  f"figures {outputs_s:.2f} s")
 
 
 

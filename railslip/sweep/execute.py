@@ -167,6 +167,7 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
         except Exception:  # noqa: BLE001  (find the culprit runs and record them)
             metrics, failed = _one_by_one(plan, prepared, parallel, threads)
         _grow_horizon(plan, prepared, metrics)
+    kernel_s = time.perf_counter() - t0
     elapsed = time.perf_counter() - t0
     full = np.full((n, len(names)), np.nan)
     if prepared.ok:
@@ -204,6 +205,8 @@ def execute_chunk(plan, prepared, parallel=True, threads=None):
             rows[name] = full[:, j]
     df = pd.DataFrame(rows)
     df.attrs["compute_s"] = elapsed
+    df.attrs["kernel_s"] = kernel_s
+    df.attrs["reruns"] = getattr(prepared, "reruns", 0)
     return df
 
 
@@ -233,11 +236,16 @@ def run_chunk_remote(spec_json, source, indices, plugins=()):
 
         load_plugins(plugins, env=False)
     plan = plan_from_json(spec_json, source)
+    t0 = time.perf_counter()
     prepared = prepare_chunk(plan, indices)
+    prepare_s = time.perf_counter() - t0
     if not _LAYER:
         with _LAYER_LOCK:
             if not _LAYER:
                 df = execute_chunk(plan, prepared, parallel=True, threads=1)
                 _LAYER.append(numba.threading_layer())
+                df.attrs["prepare_s"] = prepare_s
                 return df
-    return execute_chunk(plan, prepared, parallel=_LAYER[0] in ("omp", "tbb"), threads=1)
+    df = execute_chunk(plan, prepared, parallel=_LAYER[0] in ("omp", "tbb"), threads=1)
+    df.attrs["prepare_s"] = prepare_s
+    return df

@@ -105,13 +105,23 @@ class SweepOutcome:
     compute_s: float = 0.0
     chunks: int = 0
     counts: dict = field(default_factory=dict)
+    prepare_s: float = 0.0  # building and packing the runs (locally; on Dask the workers')
+    kernel_s: float = 0.0  # the compiled batch, reruns included
+    store_s: float = 0.0  # writing the chunks' part files
+    merge_s: float = 0.0  # merging the parts into OUT (and reading it back)
+    reruns: int = 0  # runs run again with their whole random force (execute.HORIZON_FACTOR)
 
 
 def _local(plan, chunks, workers):
     # Building a chunk (Python) and running it (compiled, all cores) alternate; running
     # the build in a helper thread meanwhile was measured slower (docs/performance.md).
     for chunk in chunks:
-        yield execute_chunk(plan, prepare_chunk(plan, chunk), parallel=True, threads=workers)
+        t0 = time.perf_counter()
+        prepared = prepare_chunk(plan, chunk)
+        prepare_s = time.perf_counter() - t0
+        df = execute_chunk(plan, prepared, parallel=True, threads=workers)
+        df.attrs["prepare_s"] = prepare_s
+        yield df
 
 
 def _dask(plan, chunks, client):
@@ -220,16 +230,23 @@ def _run(plan, store, workers, client, chunk_size, on_chunk, progress, t0):
     stream = _local(plan, chunks, workers) if client is None else _dask(plan, chunks, client)
     stored = len(done)
     for df in stream:
+        t_store = time.perf_counter()
         store.write(df)
+        outcome.store_s += time.perf_counter() - t_store
         stored += len(df)
         outcome.computed += len(df)
         outcome.chunks += 1
         outcome.compute_s += df.attrs.get("compute_s", 0.0)
+        outcome.prepare_s += df.attrs.get("prepare_s", 0.0)
+        outcome.kernel_s += df.attrs.get("kernel_s", 0.0)
+        outcome.reruns += df.attrs.get("reruns", 0)
         if on_chunk:
             on_chunk(df)
         if progress:
             progress(stored, plan.total)
+    t_merge = time.perf_counter()
     results = store.finalize()
+    outcome.merge_s = time.perf_counter() - t_merge
     outcome.results = results
     outcome.counts = results["status"].value_counts().to_dict()
     outcome.wall_s = time.perf_counter() - t0
