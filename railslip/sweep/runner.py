@@ -112,16 +112,39 @@ class SweepOutcome:
     reruns: int = 0  # runs run again with their whole random force (execute.HORIZON_FACTOR)
 
 
+def _timed_prepare(plan, chunk):
+    t0 = time.perf_counter()
+    prepared = prepare_chunk(plan, chunk)
+    return prepared, time.perf_counter() - t0
+
+
 def _local(plan, chunks, workers):
-    # Building a chunk (Python) and running it (compiled, all cores) alternate; running
-    # the build in a helper thread meanwhile was measured slower (docs/performance.md).
+    # Building a chunk (Python) and running it (compiled, all cores) alternate, unless
+    # RAILSLIP_SWEEP_PREFETCH=1: then the next chunk is built in a helper thread while
+    # the kernel (which releases the GIL) runs (measured in docs/sweeps.md).
+    if os.environ.get("RAILSLIP_SWEEP_PREFETCH") == "1":
+        yield from _local_prefetch(plan, chunks, workers)
+        return
     for chunk in chunks:
-        t0 = time.perf_counter()
-        prepared = prepare_chunk(plan, chunk)
-        prepare_s = time.perf_counter() - t0
+        prepared, prepare_s = _timed_prepare(plan, chunk)
         df = execute_chunk(plan, prepared, parallel=True, threads=workers)
         df.attrs["prepare_s"] = prepare_s
         yield df
+
+
+def _local_prefetch(plan, chunks, workers):
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1, thread_name_prefix="railslip-prepare") as pool:
+        chunk = next(chunks, None)
+        ahead = pool.submit(_timed_prepare, plan, chunk) if chunk is not None else None
+        while ahead is not None:
+            prepared, prepare_s = ahead.result()
+            chunk = next(chunks, None)
+            ahead = pool.submit(_timed_prepare, plan, chunk) if chunk is not None else None
+            df = execute_chunk(plan, prepared, parallel=True, threads=workers)
+            df.attrs["prepare_s"] = prepare_s
+            yield df
 
 
 def _dask(plan, chunks, client):
