@@ -22,8 +22,10 @@ for 4 axles on the reference machine, docs/vehicle.md)."""
 BYTES_PER_VALUE = 8
 """Bytes per value of a results row on disk (Parquet of float64/int64 columns)."""
 
-MERGE_FACTOR = 3
-"""Copies of the results held in memory while the parts are merged into OUT."""
+MERGE_FACTOR = 1
+"""Copies of the results held in memory at the end: the merge streams the parts into
+OUT (:meth:`railslip.sweep.store.ChunkStore.finalize`), then the results are read
+back once for the summary."""
 
 
 @dataclass(frozen=True)
