@@ -37,7 +37,7 @@ except ImportError:  # pragma: no cover  (not POSIX: no lock)
     fcntl = None
 
 META_KEY = b"railslip.sweep"
-ROW_GROUP = 65536
+ROW_GROUP = 8192
 """Rows per row group of a merged ``OUT`` (the merge holds at most about this many)."""
 
 
@@ -352,6 +352,8 @@ class ChunkStore:
                 return
             writer.close()
             writer = None
+            del buffer, table
+            pa.default_memory_pool().release_unused()  # the parts' buffers, back to the OS
             with open(tmp, "rb") as fh:
                 os.fsync(fh.fileno())
             os.replace(tmp, self.out)
@@ -380,5 +382,12 @@ class ChunkStore:
             raise StoreError(f"--out: cannot write {self.out}: {exc.strerror or exc}") from None
 
     def read(self):
-        """The finished results as a DataFrame."""
-        return pd.read_parquet(self.out)
+        """The finished results as a DataFrame.
+
+        Each column's Arrow buffers are freed as soon as it is converted
+        (``self_destruct``), so reading holds about one copy of the results, not two.
+        """
+        df = pd.read_parquet(self.out, to_pandas_kwargs={"self_destruct": True,
+                                                         "split_blocks": True})
+        pa.default_memory_pool().release_unused()
+        return df
