@@ -1,5 +1,6 @@
 """Sweeps: spec validation, determinism, equality with single runs, resume, failures, Dask."""
 import os
+import re
 import subprocess
 import sys
 
@@ -266,6 +267,8 @@ def test_cli_sweep_writes_results_summary_and_figures(tmp_path):
     assert (tmp_path / "o" / "r-figures" / "distributions.png").stat().st_size > 10_000
     assert (tmp_path / "o" / "r-figures" / "heatmap.png").exists()
     assert "p95" in res.stdout and "braking_distance_m" in res.stdout
+    assert re.search(r"time: preparing runs [\d.]+ s, kernel [\d.]+ s \(0 run\(s\) rerun",
+                     " ".join(res.stdout.split()))
 
 
 def test_cli_bad_spec_exits_2_and_writes_nothing(tmp_path):

@@ -235,3 +235,17 @@ def test_merge_of_100k_runs_streams(tmp_path):
     before, peak = float(out[0]), float(out[1])
     # the final DataFrame read back is about 25 MiB; the old merge held 3-4 copies more
     assert peak - before < 80, (before, peak)
+
+
+def test_prefetch_and_timings_leave_the_results_alone(tmp_path, monkeypatch):
+    from railslip.sweep import run_sweep
+
+    plan = _mc_plan(12)
+    base = run_sweep(plan, str(tmp_path / "a.parquet"), chunk_size=4)
+    monkeypatch.setenv("RAILSLIP_SWEEP_PREFETCH", "1")
+    ahead = run_sweep(_mc_plan(12), str(tmp_path / "b.parquet"), chunk_size=4)
+    pd.testing.assert_frame_equal(base.results, ahead.results, check_exact=True)
+    for outcome in (base, ahead):
+        assert outcome.chunks == 3 and outcome.reruns == 0
+        assert outcome.kernel_s > 0 and outcome.prepare_s > 0 and outcome.store_s > 0
+        assert outcome.merge_s > 0
