@@ -272,11 +272,12 @@ def get_scenario(name, **options):
     key = _cache_key(name, options) if cache is not None else None
     if key is None:
         return factory(**options)
-    if key not in cache:
+    built = cache.get(key)  # one lookup: safe if another thread clears the cache meanwhile
+    if built is None:
         if len(cache) >= 64:
             cache.clear()
-        cache[key] = factory(**options)
-    scenario = copy.copy(cache[key])
+        built = cache[key] = factory(**options)
+    scenario = copy.copy(built)
     object.__setattr__(scenario, "rail_levels", dict(scenario.rail_levels))
     return scenario
 

@@ -280,9 +280,11 @@ class SweepPlan:
     def _section(self, key, ref, section):
         """The preset's ``section`` of the reference ``key`` as a configuration writes it,
         cached: written out once per reference, not once per run (the caller copies it)."""
-        if (key, section) not in self._sections:
-            self._sections[(key, section)] = _section_from_scenario(section, quarter_of(ref))
-        return self._sections[(key, section)]
+        found = self._sections.get((key, section))  # one lookup (threads on a Dask worker)
+        if found is None:
+            found = self._sections[(key, section)] = _section_from_scenario(section,
+                                                                             quarter_of(ref))
+        return found
 
     # ------------------------------------------------------------ validation
     def _validate_axes(self):
