@@ -66,6 +66,24 @@ def _rhs(t, x, brake_target, f_rand, P):
     return [dv, dw, dz, dtb]
 
 
+def _pi_sample(P, t, x, integral, queue):
+    """One sample of the sampled PI loop at time ``t`` and state ``x``: the new
+    integral, the dead-time-delayed brake command and the random force. ``queue``
+    (the dead-time buffer) is updated in place."""
+    dt = P["dt"]
+    wet = t >= P["t_switch"]
+    v, w = x[0], x[1]
+    e = (P["lam"][1] if wet else P["lam"][0]) * v - (v - P["r"] * w)
+    u = P["kp"] * e + P["ki"] * integral
+    if not ((u >= P["T_max"] and e > 0) or (u <= 0 and e < 0)):
+        integral += e * dt
+    queue.append(min(max(u, 0.0), P["T_max"]))
+    delayed = queue.pop(0)
+    j = int(t / P["noise_dt"] + 1e-9)
+    f_rand = P["noise"][j] if j < P["noise"].size else 0.0
+    return integral, delayed, f_rand
+
+
 def run_solve_ivp(P, t_end, method="LSODA", rtol=1e-6, atol=1e-8):
     """Sampled PI + ``solve_ivp`` between samples, up to ``t_end`` [s] or the stop speed.
 
@@ -79,16 +97,7 @@ def run_solve_ivp(P, t_end, method="LSODA", rtol=1e-6, atol=1e-8):
     n = int(round(t_end / dt))
     for k in range(n):
         t = k * dt
-        wet = t >= P["t_switch"]
-        v, w = x[0], x[1]
-        e = (P["lam"][1] if wet else P["lam"][0]) * v - (v - P["r"] * w)
-        u = P["kp"] * e + P["ki"] * integral
-        if not ((u >= P["T_max"] and e > 0) or (u <= 0 and e < 0)):
-            integral += e * dt
-        queue.append(min(max(u, 0.0), P["T_max"]))
-        delayed = queue.pop(0)
-        j = int(t / P["noise_dt"] + 1e-9)
-        f_rand = P["noise"][j] if j < P["noise"].size else 0.0
+        integral, delayed, f_rand = _pi_sample(P, t, x, integral, queue)
         sol = solve_ivp(_rhs, (t, t + dt), x, method=method, rtol=rtol, atol=atol,
                         args=(delayed, f_rand, P))
         x = sol.y[:, -1]
@@ -577,16 +586,7 @@ def run_ode_reused(P, t_end, rtol=1e-6, atol=1e-8):
     n = int(round(t_end / dt))
     for k in range(n):
         t = k * dt
-        wet = t >= P["t_switch"]
-        v, w = x[0], x[1]
-        e = (P["lam"][1] if wet else P["lam"][0]) * v - (v - P["r"] * w)
-        u = P["kp"] * e + P["ki"] * integral
-        if not ((u >= P["T_max"] and e > 0) or (u <= 0 and e < 0)):
-            integral += e * dt
-        queue.append(min(max(u, 0.0), P["T_max"]))
-        delayed = queue.pop(0)
-        j = int(t / P["noise_dt"] + 1e-9)
-        f_rand = P["noise"][j] if j < P["noise"].size else 0.0
+        integral, delayed, f_rand = _pi_sample(P, t, x, integral, queue)
         solver.set_initial_value(x, t).set_f_params(delayed, f_rand)
         x = solver.integrate(t + dt)
         times.append(t + dt)

@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..config import ConfigError, read_toml
 from .metrics import AXLE_METRICS, VEHICLE_METRICS
-from .suite import field_message
+from .suite import check_unique, field_message
 
 
 class CriteriaError(ConfigError):
@@ -83,11 +83,7 @@ class CriteriaFile(BaseModel):
 
     @model_validator(mode="after")
     def _unique(self):
-        seen = set()
-        for i, c in enumerate(self.criterion):
-            if c.id in seen:
-                raise ValueError(f"criterion[{i}].id: {c.id!r} given twice")
-            seen.add(c.id)
+        check_unique(self.criterion, "criterion", "id")
         return self
 
 

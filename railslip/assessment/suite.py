@@ -114,17 +114,23 @@ class Settings(_Strict):
     stop_speed_kmh: float = Field(5.0, ge=0.5, le=50)
 
 
+def check_unique(items, section, key):
+    """Refuse a repeated ``key`` among ``items`` (``section[i].key: ... given twice``)."""
+    seen = set()
+    for i, item in enumerate(items):
+        value = getattr(item, key)
+        if value in seen:
+            raise ValueError(f"{section}[{i}].{key}: {value!r} given twice")
+        seen.add(value)
+
+
 class SuiteFile(_Strict):
     settings: Settings = Settings()
     scenario: List[ScenarioSpec] = Field(min_length=1)
 
     @model_validator(mode="after")
     def _unique(self):
-        seen = set()
-        for i, s in enumerate(self.scenario):
-            if s.name in seen:
-                raise ValueError(f"scenario[{i}].name: {s.name!r} given twice")
-            seen.add(s.name)
+        check_unique(self.scenario, "scenario", "name")
         return self
 
 
