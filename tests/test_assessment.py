@@ -340,6 +340,30 @@ def test_readhesion_time():
     assert math.isnan(readhesion_time(t, pos, slip, 500.0, 0.3, 10.0))  # never reached
 
 
+def test_pressure_overshoot():
+    from railslip.assessment.metrics import pressure_overshoot
+
+    t = np.arange(0.0, 20.0, 0.1)
+    pos = 10.0 * t                         # the step at 30 m is passed at t = 3 s
+    carried = np.where(t >= 3.0, 500.0, 2000.0)   # the rail carries 2,000 N m, then 500
+    torque = np.where(t < 3.5, 1500.0, 300.0)     # the WSP vents 0.5 s after the step
+    assert pressure_overshoot(t, pos, torque, carried, 30.0) == pytest.approx(2.0)
+    late = np.where((t > 14.0) & (t < 15.0), 5000.0, 300.0)  # outside the 10 s window
+    assert pressure_overshoot(t, pos, late, carried, 30.0) == pytest.approx(-0.4)
+    assert math.isnan(pressure_overshoot(t, pos, torque, carried, 500.0))  # never reached
+
+
+def test_pressure_overshoot_in_the_step_scenarios(full_run):
+    for o in full_run.outcomes:
+        r = o.vehicle["pressure_overshoot"]
+        if o.scenario in ("step-down", "step-up", "patchy"):
+            assert math.isfinite(r), o.run
+        elif o.scenario in ("low-adhesion", "all-axle-slide", "recovery"):
+            assert math.isnan(r), o.run
+    down = [o for o in full_run.outcomes if o.scenario == "step-down"]
+    assert down and all(o.vehicle["pressure_overshoot"] > 0 for o in down)  # 0.15 -> 0.05
+
+
 def test_readhesion_in_the_step_scenarios(full_run):
     for o in full_run.outcomes:
         r = o.vehicle["readhesion_time_s"]

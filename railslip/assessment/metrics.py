@@ -13,14 +13,14 @@ import numpy as np
 VEHICLE_METRICS = ("stopped", "stopping_distance_m", "stopping_time_s", "reference_distance_m",
                    "reference_time_s", "distance_extension", "adhesion_utilisation",
                    "peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "readhesion_time_s",
-                   "longest_vent_s",
+                   "pressure_overshoot", "longest_vent_s",
                    "wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg",
                    "free_air_l", "estimator_max_error_kmh", "mean_mu_used",
                    "mean_mu_available")
 """Columns of a vehicle row (axle rows have the per-axle subset)."""
 
 AXLE_METRICS = ("peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "readhesion_time_s",
-                "longest_vent_s",
+                "pressure_overshoot", "longest_vent_s",
                 "wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg",
                 "adhesion_utilisation", "mean_mu_used", "mean_mu_available")
 """Columns of an axle row."""
@@ -91,6 +91,26 @@ def readhesion_time(time, position, slip, step, threshold, end_time):
     return float(t[k0 + starts[0] + after[0]] - t[k0])
 
 
+def pressure_overshoot(time, position, torque, carried, step):
+    """Brake overshoot of one axle after the track's first step at ``step`` [m]: the
+    largest ratio of the brake torque to the torque the available adhesion carries,
+    ``max T_b / (mu_av N r) - 1``, within :data:`READHESION_WINDOW` after the axle
+    passes the step. The brake torque is linear in the cylinder pressure above the
+    return spring (docs/actuation.md), so this is the pressure's overshoot above the
+    pressure the rail can carry, in that pressure's units. Positive: the brake asked
+    more than the rail gave (the wheel must slide); NaN when the axle never reaches
+    the step."""
+    t = np.asarray(time, float)
+    past = np.nonzero(np.asarray(position) >= step)[0]
+    if past.size == 0:
+        return np.nan
+    k0 = past[0]
+    window = (t >= t[k0]) & (t <= t[k0] + READHESION_WINDOW)
+    limit = np.asarray(carried, float)[window]
+    ratio = np.asarray(torque, float)[window][limit > 0] / limit[limit > 0]
+    return float(ratio.max() - 1.0) if ratio.size else np.nan
+
+
 def run_metrics(result, available, reference, slide_threshold):
     """Vehicle metrics (dict) and per-axle metrics (list of dicts) of one recorded run.
 
@@ -128,6 +148,10 @@ def run_metrics(result, available, reference, slide_threshold):
         a["readhesion_time_s"] = (readhesion_time(
             result.time, ax["track_position_m"][:, i], slip[:, i], step, slide_threshold,
             m["end_time_s"]) if step is not None else np.nan)
+        radius = result.scenario.axle_values(i)["wheel_radius"]
+        a["pressure_overshoot"] = (pressure_overshoot(
+            result.time, ax["track_position_m"][:, i], ax["brake_torque_Nm"][:, i],
+            available[:, i] * normal[:, i] * radius, step) if step is not None else np.nan)
         if state is not None:  # valve states recorded: vent = state 2
             vent = state[:, i] == 2
             a["longest_vent_s"] = longest_run(vent, w)
@@ -163,6 +187,8 @@ def run_metrics(result, available, reference, slide_threshold):
         v[key] = max(a[key] for a in axles)
     times = [a["readhesion_time_s"] for a in axles if not np.isnan(a["readhesion_time_s"])]
     v["readhesion_time_s"] = max(times) if times else np.nan
+    over = [a["pressure_overshoot"] for a in axles if not np.isnan(a["pressure_overshoot"])]
+    v["pressure_overshoot"] = max(over) if over else np.nan
     for key in ("wheel_lock_events", "dump_cycles", "watchdog_trips", "air_vented_kg"):
         v[key] = sum(a[key] for a in axles)
     valves = any(has_valves(result.scenario, i) for i in range(n))
