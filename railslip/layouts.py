@@ -127,7 +127,7 @@ ADHESION_STATE_SLOTS = 1
 """Internal state of an adhesion model: one scalar (the LuGre family's mean
 bristle deflection z [m]; unused by static models)."""
 
-CONTROLLER_STATE_SLOTS = 8
+CONTROLLER_STATE_SLOTS = 12
 """Length of the state array every controller's step receives."""
 
 RECORD_WIDTH = CHANNELS.size + ADHESION_STATE_SLOTS + CONTROLLER_STATE_SLOTS

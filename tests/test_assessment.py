@@ -371,3 +371,20 @@ def test_readhesion_in_the_step_scenarios(full_run):
             assert math.isfinite(r) and r >= 0, o.run
         elif o.scenario in ("low-adhesion", "all-axle-slide", "recovery"):
             assert math.isnan(r), o.run  # no step: n/a
+
+
+def test_synchronous_slide_rule_ignores_speed_noise_on_a_dry_stop():
+    """The rule's persistence time: with 0.02 m/s of speed-sensor noise (amplified about
+    20-fold by the acceleration filter) the dry stop opens no valve (docs/actuation.md)."""
+    import copy
+
+    from railslip.assessment.suite import load_vehicle_base
+
+    base = copy.deepcopy(load_vehicle_base())
+    assert base["controller"]["reference_deceleration_threshold"] == 1.8
+    base["estimator"]["kind"] = "ideal"
+    base["sensors"] = {"speed_noise": 0.02}
+    result = assess(vehicle=base, controllers=["conventional"], scenarios=["dry-reference"])
+    for o in result.outcomes:
+        assert o.vehicle["dump_cycles"] == 0, o.run
+        assert o.vehicle["wheel_lock_events"] == 0, o.run

@@ -109,15 +109,31 @@ def test_synchronous_slide_rule_vents_while_the_reference_falls_too_fast():
     """Every axle sliding at once: no slip speed is seen, but the reference falls faster
     than the threshold, so the channel vents, and holds once the reference stops falling
     and the least vent time has passed."""
-    k = Kernel(reference_deceleration_threshold=1.8)
+    k = Kernel(reference_deceleration_threshold=1.8)  # held for 0.1 s = 100 samples
     k(0.0, 5, acceleration=-1.7)  # a hard but possible stop: apply
     assert k.code == APPLY
-    k(0.0, 1, acceleration=-1.9)
+    for _ in range(20):  # noise: the threshold crossed for 99 samples at a time
+        k(0.0, 99, acceleration=-1.9)
+        k(0.0, 1, acceleration=-1.7)
+    assert k.code == APPLY and k.valves == (0.0, 0.0)
+    k(0.0, 99, acceleration=-1.9)
+    assert k.code == APPLY
+    k(0.0, 1, acceleration=-1.9)  # the 100th sample: the rule acts
     assert k.code == VENT and k.valves == (1.0, 1.0)
     k(0.0, 500, acceleration=-1.9)  # stays in vent while the reference falls too fast
     assert k.code == VENT
     k(0.0, 1, acceleration=0.5)  # a wheel spun up: the reference rises again
     assert k.code == HOLD
+
+
+def test_synchronous_slide_threshold_below_the_fastest_stop_is_refused():
+    """A threshold a dry stop reaches would vent forever: refused by name."""
+    with pytest.raises(ValueError, match="controller.reference_deceleration_threshold: "
+                                         "must be above the fastest stop"):
+        vs = get_vehicle_scenario("paper-vehicle")
+        vs = vs.replace(controller=get_controller(
+            "conventional", demand=1.0, reference_deceleration_threshold=0.2))
+        vehicle_inputs(vs)
 
 
 def test_synchronous_slide_rule_is_off_by_default():

@@ -97,9 +97,11 @@ def pressure_overshoot(time, position, torque, carried, step):
     ``max T_b / (mu_av N r) - 1``, within :data:`READHESION_WINDOW` after the axle
     passes the step. The brake torque is linear in the cylinder pressure above the
     return spring (docs/actuation.md), so this is the pressure's overshoot above the
-    pressure the rail can carry, in that pressure's units. Positive: the brake asked
-    more than the rail gave (the wheel must slide); NaN when the axle never reaches
-    the step."""
+    pressure the rail can carry, relative to that pressure (dimensionless; both above
+    the return spring). Positive: the brake asked more than the rail gave; values up to
+    about the wheelset's inertia torque ``J a / r`` over the carried torque (some 0.1)
+    need no slide. NaN when the axle never reaches the step or the rail carries
+    nothing in the window; NaN samples are skipped."""
     t = np.asarray(time, float)
     past = np.nonzero(np.asarray(position) >= step)[0]
     if past.size == 0:
@@ -108,7 +110,7 @@ def pressure_overshoot(time, position, torque, carried, step):
     window = (t >= t[k0]) & (t <= t[k0] + READHESION_WINDOW)
     limit = np.asarray(carried, float)[window]
     ratio = np.asarray(torque, float)[window][limit > 0] / limit[limit > 0]
-    return float(ratio.max() - 1.0) if ratio.size else np.nan
+    return float(np.nanmax(ratio) - 1.0) if np.any(np.isfinite(ratio)) else np.nan
 
 
 def run_metrics(result, available, reference, slide_threshold):

@@ -26,9 +26,9 @@ axle, from the reference speed ``v`` and the wheel's linear speed ``r w``:
 
   with ``s_reapply = reapply_fraction s_slide``. ``a_ref`` is the reference
   speed's deceleration (the controllers' ``acceleration`` input, negated) and
-  ``a_sync`` the ``reference_deceleration_threshold``: a reference that falls
-  faster than the brake demand can decelerate the vehicle means every axle slides
-  at once (the fastest-axle reference then follows the wheels down), so every
+  ``a_sync`` the ``reference_deceleration_threshold``, held for at least
+  ``reference_deceleration_time``: a reference that falls faster than the brake
+  demand can decelerate the vehicle means every axle slides at once (the fastest-axle reference then follows the wheels down), so every
   channel vents until a wheel spins up and the reference rises again; 0 turns the
   rule off (the default). Below ``min_speed`` the WSP is
   inactive (apply at the demand).
@@ -59,12 +59,13 @@ from .base import Controller, register
 CONVENTIONAL = 10  # a kind code well clear of the paper's (0-2) and of other branches'
 
 # layout of the state array (the names are ConventionalWSP.state_names)
-WSP_STATE, HOLD_VALVE, DUMP_VALVE, PHASE_TIMER, TARGET, FRACTION, DECEL, PREVIOUS = range(8)
+WSP_STATE, HOLD_VALVE, DUMP_VALVE, PHASE_TIMER, TARGET, FRACTION, DECEL, PREVIOUS, SYNC_TIMER = \
+    range(9)
 APPLY, HOLD, VENT, LOCKOUT = 0.0, 1.0, 2.0, 3.0
 
 # layout of the parameter array (ConventionalWSP.parameter_names)
 (P_SLIDE, P_RATIO, P_REAPPLY, P_DECEL, P_HOLD_T, P_VENT_T, P_REAPPLY_RATE, P_VENT_RATE, P_DEMAND,
- P_TAU, P_MIN_SPEED, P_FEEDBACK, P_HYST, P_SYNC) = range(14)
+ P_TAU, P_MIN_SPEED, P_FEEDBACK, P_HYST, P_SYNC, P_SYNC_T) = range(15)
 
 
 @kernel
@@ -93,7 +94,14 @@ def conventional_step(p, state, design_mu, dt, speed, wheel_speed, acceleration,
     decel = state[DECEL]
     slide = p[P_SLIDE] + p[P_RATIO] * speed
     reapply = p[P_REAPPLY] * slide
-    sync = p[P_SYNC] > 0.0 and -acceleration > p[P_SYNC]  # every axle slides at once
+    # every axle slides at once: the reference has fallen faster than the threshold for
+    # reference_deceleration_time (a persistence test, so that sensor noise, which the
+    # acceleration filter amplifies, does not vent the brake)
+    if p[P_SYNC] > 0.0 and -acceleration > p[P_SYNC]:
+        state[SYNC_TIMER] += dt
+    else:
+        state[SYNC_TIMER] = 0.0
+    sync = p[P_SYNC] > 0.0 and state[SYNC_TIMER] >= p[P_SYNC_T] - 1e-12
     feedback = p[P_FEEDBACK] > 0.5
     code = state[WSP_STATE]
     timer = state[PHASE_TIMER] + dt
@@ -209,7 +217,15 @@ class ConventionalWSP(Controller):
         at once, so the channel vents [m/s^2] (0: off, the default). Set it between
         the deceleration the brake demand gives the vehicle and the reference-speed
         estimator's deceleration limit (docs/actuation.md); the assessment vehicle
-        uses 1.4 m/s^2 (demand 1.2, limit 1.5).
+        uses 1.8 m/s^2 (fastest dry stop 1.52, limit 2.0). The rule reads the
+        reference speed's filtered derivative, so it needs an
+        ``acceleration_time_constant`` > 0 and a reference that is an estimate: with
+        the true speed (an ideal sensor, the quarter model) it sees the vehicle's own
+        deceleration and never detects a synchronous slide.
+    reference_deceleration_time : float
+        How long the reference must fall faster than the threshold before the rule
+        acts [s] (0.1, reconstructed: 100 samples at 1 ms, long against the noise the
+        acceleration filter passes, short against a slide's growth).
     design_model : AdhesionModel or str, optional
         Unused: the conventional WSP knows no adhesion model.
     """
@@ -229,14 +245,16 @@ class ConventionalWSP(Controller):
     pressure_feedback: float = 0.0
     reapply_hysteresis: float = 0.02
     reference_deceleration_threshold: float = 0.0
+    reference_deceleration_time: float = 0.1
 
     parameter_names = ("slide_threshold", "slide_ratio", "reapply_fraction",
                        "deceleration_threshold", "hold_time", "vent_time", "reapply_rate",
                        "vent_rate", "demand", "deceleration_time_constant", "min_speed",
                        "pressure_feedback", "reapply_hysteresis",
-                       "reference_deceleration_threshold")
+                       "reference_deceleration_threshold", "reference_deceleration_time")
     state_names = ("wsp_state", "hold_valve", "dump_valve", "phase_timer_s", "brake_target",
-                   "brake_fraction", "wheel_deceleration_m_s2", "previous_wheel_linear_m_s")
+                   "brake_fraction", "wheel_deceleration_m_s2", "previous_wheel_linear_m_s",
+                   "sync_timer_s")
     step = conventional_step
     uses_design_model = False
     drives_valves = True
@@ -260,7 +278,35 @@ class ConventionalWSP(Controller):
         check_number("controller.reapply_hysteresis", self.reapply_hysteresis, 0.0, 0.5)
         check_number("controller.reference_deceleration_threshold",
                      self.reference_deceleration_threshold, 0.0, 20.0)
+        check_number("controller.reference_deceleration_time",
+                     self.reference_deceleration_time, 0.0, 10.0)
 
     def slide_threshold_at(self, speed):
         """The slide threshold on the slip speed at reference speed ``speed`` [m/s]."""
         return self.slide_threshold + self.slide_ratio * speed
+
+
+def check_synchronous_slide_rule(vs):
+    """Refuse a synchronous-slide threshold a dry stop reaches: the rule would vent every
+    channel whenever the brake works, and the vehicle would never stop.
+
+    ``vs`` is a :class:`~railslip.vehicle.model.VehicleScenario` whose controller is a
+    :class:`ConventionalWSP`. The fastest stop is the brake demand on every axle plus the
+    running resistance at the initial speed, over the vehicle's mass and the wheelsets'
+    rotating mass: ``a_max = (sum_i f T_max,i / r_i + c_r v0^2) / (M + sum_i J_i / r_i^2)``.
+    """
+    ctrl = vs.base.controller
+    threshold = getattr(ctrl, "reference_deceleration_threshold", 0.0)
+    if not threshold:
+        return
+    axles = [vs.axle_values(i) for i in range(vs.vehicle.axle_count)]
+    force = sum(ctrl.demand * a["actuator"].max_torque / a["wheel_radius"] for a in axles)
+    mass = vs.vehicle.mass + sum(a["wheel_inertia"] / a["wheel_radius"] ** 2 for a in axles)
+    v0 = vs.base.initial_speed
+    a_max = (force + vs.vehicle.running_resistance * v0 * v0) / mass
+    if threshold <= a_max:
+        raise ValueError(
+            f"controller.reference_deceleration_threshold: must be above the fastest stop "
+            f"the brake demand gives this vehicle, {a_max:.3g} m/s^2 (demand plus running "
+            f"resistance at the initial speed), got {threshold:g}")
+

@@ -4,6 +4,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..layouts import STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
+from ..controllers.conventional import CONVENTIONAL, check_synchronous_slide_rule
 from ..plant import Vehicle
 from ..simulation import check_components
 from .layouts import ACTUATOR_KINDS, AXLE, AXLE_CHANNELS, AXLE_METRICS, DUMP_FAULTS, \
@@ -26,6 +27,8 @@ def vehicle_inputs(vs, record=True):
     sc = vs.base
     ctrl = sc.controller
     design = check_components(sc)
+    if ctrl.kind == CONVENTIONAL:
+        check_synchronous_slide_rule(vs)
     n = vs.vehicle.axle_count
     dt = float(sc.dt)
     rec_every = max(1, int(round(sc.record_interval / dt))) if sc.record_interval > 0 else 1
