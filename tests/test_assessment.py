@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from railslip.assessment import (assess, closed_form_distance, load_criteria, load_suite,
                                  reference_stop)
 from railslip.assessment.criteria import criteria_from_dict, evaluate
-from railslip.assessment.metrics import count_rises, longest_run, sample_weights
+from railslip.assessment.metrics import ENGINE_AXLE, sample_weights
 from railslip.assessment.suite import build_run, load_vehicle_base, suite_from_dict
 from railslip.cli import main
 from railslip.units import GRAVITY
@@ -87,11 +87,30 @@ def test_reference_uses_the_models_peak_at_the_mapped_level(suite, vehicle_base)
 def test_series_helpers():
     w = sample_weights([0.0, 0.1, 0.2, 0.3], 0.35)
     assert np.allclose(w, [0.1, 0.1, 0.1, 0.05])
-    mask = np.array([0, 1, 1, 0, 1, 1, 1, 0], bool)
-    assert count_rises(mask) == 2
-    assert count_rises(np.array([1, 1, 0, 1], bool)) == 2
-    assert longest_run(mask, np.full(8, 0.5)) == pytest.approx(1.5)
-    assert count_rises(np.zeros(5, bool)) == 0
+
+
+def test_engine_metrics_are_taken_as_they_are_and_agree_with_the_records(full_run):
+    """The per-step engine figures go into the rows unchanged; the 10 ms records (which
+    can miss a vent shorter than a sample) see no more vents, and no longer one, than
+    the engine counted."""
+    for o in full_run.outcomes:
+        states = o.result.series["axles"]["wsp_state"]
+        w = sample_weights(o.result.time, o.result.metrics["end_time_s"])
+        for i, a in enumerate(o.axles):
+            em = o.result.axle_metrics[i]
+            for key in ENGINE_AXLE:
+                if not np.isnan(a[key]):
+                    assert a[key] == em[key], (o.run, key)
+            if np.isnan(a["dump_cycles"]):
+                continue
+            vent = states[:, i] == 2
+            rises = int(vent[0]) + int(np.count_nonzero(vent[1:] & ~vent[:-1]))
+            assert rises <= a["dump_cycles"], o.run
+            longest = cur = 0.0
+            for m, dt in zip(vent, w):
+                cur = cur + dt if m else 0.0
+                longest = max(longest, cur)
+            assert longest <= a["longest_vent_s"] + 0.011, o.run  # one record interval
 
 
 # ---------------------------------------------------------------- the suite

@@ -1,12 +1,12 @@
 """The assessment's metrics of one run (formulas: docs/assessment.md, "Metrics").
 
-Engine metrics are used where the vehicle engine has them (exact, every step):
-stopping distance and time, peak slip, wheel-lock events, the estimator's error and,
-with the pneumatic brake (the ``wsp`` branch), air, dump cycles, longest vent,
-slide time, RMS slip and watchdog trips. The rest comes from the recorded series at
-the suite's ``record_interval`` (10 ms by default), each sample weighted by the time
-to the next one (the last up to the stop): adhesion utilisation, the used and the
-available mu, and, where the engine has none, RMS slip and slide time.
+The vehicle engine's metrics are used as they are (exact, every step): stopping
+distance and time, peak and RMS slip, slide time, wheel-lock events, the estimator's
+error, and the WSP channel's air, dump cycles, longest vent and watchdog trips. The
+rest comes from the recorded series at the suite's ``record_interval`` (10 ms by
+default), each sample weighted by the time to the next one (the last up to the stop):
+adhesion utilisation, the used and the available mu, re-adhesion time and pressure
+overshoot.
 """
 import numpy as np
 
@@ -25,9 +25,9 @@ AXLE_METRICS = ("peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "readhesion
                 "adhesion_utilisation", "mean_mu_used", "mean_mu_available")
 """Columns of an axle row."""
 
-ENGINE_AXLE = ("rms_slip_ratio", "slide_time_s", "longest_vent_s", "dump_cycles",
-               "watchdog_trips", "air_vented_kg")
-"""Per-axle metrics taken from the engine when it has them (the pneumatic brake's)."""
+ENGINE_AXLE = ("peak_slip_ratio", "rms_slip_ratio", "slide_time_s", "longest_vent_s",
+               "dump_cycles", "watchdog_trips", "air_vented_kg")
+"""Per-axle metrics taken from the vehicle engine (railslip.vehicle.layouts.AXLE_METRICS)."""
 
 
 VALVE_METRICS = ("longest_vent_s", "dump_cycles", "watchdog_trips", "air_vented_kg")
@@ -47,23 +47,6 @@ def sample_weights(time, end_time):
     if t.size == 0:
         return t
     return np.diff(np.append(t, max(float(end_time), t[-1])))
-
-
-def longest_run(mask, weights):
-    """Longest total weight of consecutive True samples."""
-    best = cur = 0.0
-    for m, w in zip(mask, weights):
-        cur = cur + w if m else 0.0
-        best = cur if cur > best else best
-    return best
-
-
-def count_rises(mask):
-    """Number of False -> True transitions (a run that starts True counts once)."""
-    m = np.asarray(mask, bool)
-    if m.size == 0:
-        return 0
-    return int(m[0]) + int(np.count_nonzero(m[1:] & ~m[:-1]))
 
 
 READHESION_WINDOW = 10.0
@@ -133,7 +116,6 @@ def run_metrics(result, available, reference, slide_threshold):
     slip = ax["slip_ratio"]
     used = ax["adhesion_coefficient"]
     normal = ax["normal_force_N"]
-    state = ax.get("wsp_state")
     patches = result.scenario.track.patches
     step = min(p.start for p in patches) if patches else None
     if step is not None and step <= 0.0:  # a patch under the axles from the start: no step
@@ -141,12 +123,9 @@ def run_metrics(result, available, reference, slide_threshold):
     axles = []
     for i in range(n):
         em = result.axle_metrics[i]
-        a = {"peak_slip_ratio": em["peak_slip_ratio"],
-             "wheel_lock_events": int(em["wheel_lock_events"])}
+        a = {key: float(em[key]) for key in ENGINE_AXLE}
+        a["wheel_lock_events"] = int(em["wheel_lock_events"])
         tw = w.sum()
-        a["rms_slip_ratio"] = float(np.sqrt(np.sum(w * slip[:, i] ** 2) / tw)) if tw > 0 \
-            else np.nan
-        a["slide_time_s"] = float(np.sum(w[slip[:, i] > slide_threshold]))
         a["readhesion_time_s"] = (readhesion_time(
             result.time, ax["track_position_m"][:, i], slip[:, i], step, slide_threshold,
             m["end_time_s"]) if step is not None else np.nan)
@@ -154,18 +133,6 @@ def run_metrics(result, available, reference, slide_threshold):
         a["pressure_overshoot"] = (pressure_overshoot(
             result.time, ax["track_position_m"][:, i], ax["brake_torque_Nm"][:, i],
             available[:, i] * normal[:, i] * radius, step) if step is not None else np.nan)
-        if state is not None:  # valve states recorded: vent = state 2
-            vent = state[:, i] == 2
-            a["longest_vent_s"] = longest_run(vent, w)
-            a["dump_cycles"] = count_rises(vent)
-        else:
-            a["longest_vent_s"] = np.nan
-            a["dump_cycles"] = np.nan
-        a["watchdog_trips"] = np.nan
-        a["air_vented_kg"] = np.nan
-        for key in ENGINE_AXLE:  # the engine's exact figures where it has them
-            if key in em:
-                a[key] = float(em[key])
         if not has_valves(result.scenario, i):
             for key in VALVE_METRICS:  # no valves on this axle: not applicable
                 a[key] = np.nan
