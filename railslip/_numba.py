@@ -96,3 +96,23 @@ def step_kernel(func):
 def parallel_kernel(func):
     """Compile ``func`` as a cached numba kernel whose ``prange`` loops run on all threads."""
     return _njit(cache=True, fastmath=False, nogil=True, parallel=True)(func)
+
+
+def nrt_free_kernel(func):
+    """Compile a simulation loop (or a step) as a cached kernel without numba's runtime (NRT).
+
+    numba counts references to every array a compiled function holds. When a
+    step inlined into a loop receives an array and calls another compiled
+    function with it (or a dispatcher branch of another component does), the
+    count is raised and lowered around it at every step: two atomic
+    instructions per array and step, which serialise the core's memory
+    traffic and took about a fifth of a run's time (docs/performance.md).
+    Without the runtime there is no count at all. ``_nrt=False`` is a private
+    numba option: it is used because a loop compiled with it may allocate
+    nothing, and the loops here allocate nothing: their callers allocate the
+    work arrays and pass them in. An allocation written into such a loop
+    later fails to compile (a typing error, never a silent change);
+    tests/test_nrt_free.py checks both that and that the compiled loops
+    contain no reference-count call. Same arithmetic, bit-identical results.
+    """
+    return _njit(cache=True, fastmath=False, nogil=True, _nrt=False)(func)

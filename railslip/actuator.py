@@ -91,12 +91,22 @@ def actuator_step(buffer, k, state, command, max_torque, lag_factor, mean_factor
     step the lag moves towards the command issued ``delay`` steps earlier, held
     constant (exact solution); the applied torque is its mean over the step.
     """
+    size = buffer.size
+    return actuator_step_at(buffer, k % size, (k + 1) % size, state, command, max_torque,
+                            lag_factor, mean_factor)
+
+
+@step_kernel
+def actuator_step_at(buffer, slot, next_slot, state, command, max_torque, lag_factor,
+                     mean_factor):
+    """:func:`actuator_step` with the ring buffer's slots given: ``slot = k % size`` and
+    ``next_slot = (k + 1) % size`` (a loop keeps them as counters: no integer division
+    per step)."""
     u = command if command > 0.0 else 0.0
     if u > max_torque:
         u = max_torque
-    size = buffer.size
-    buffer[k % size] = u
-    delayed = buffer[(k + 1) % size]  # written size - 1 steps ago (0 before then)
+    buffer[slot] = u
+    delayed = buffer[next_slot]  # written size - 1 steps ago (0 before then)
     if lag_factor >= 1.0:  # no lag: the delayed command itself
         state[0] = delayed
         return delayed

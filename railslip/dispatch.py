@@ -59,7 +59,8 @@ def generate(template=None):
     # a template opts in (railslip.engine, railslip.stepping); the others call the
     # dispatchers (the vehicle engine, with a call site per axle, compiled 1.8x slower
     # with them inlined: docs/performance.md)
-    step_decorator = INLINE if getattr(template, "INLINE_DISPATCH", False) else "kernel"
+    step_decorator = INLINE if getattr(template, "INLINE_DISPATCH", False) else (
+        "nrt_free_kernel" if getattr(template, "NRT_FREE_DISPATCH", False) else "kernel")
     adh_step, adh_steady, adh_limit, ctrl_step = [], [], [], []
     for cls in ADHESION_MODELS.classes():
         a, b = f"_adhesion_step_{cls.kind}", f"_adhesion_steady_{cls.kind}"
@@ -92,6 +93,8 @@ def generate(template=None):
     ]
     for fname in template.KERNELS:
         parts.append(f"{fname} = kernel({fname})")
+    for fname in getattr(template, "NRT_FREE_KERNELS", ()):
+        parts.append(f"{fname} = nrt_free_kernel({fname})")
     for fname in getattr(template, "PARALLEL_KERNELS", ()):
         parts.append(f"{fname} = parallel_kernel({fname})")
     return "\n".join(parts) + "\n", bindings

@@ -32,12 +32,12 @@ its own cached machine code. All imports here are absolute for that reason.
 import numba
 import numpy as np
 
-from railslip._numba import kernel, parallel_kernel  # noqa: F401 (used by the generated module)
-from railslip.actuator import actuator_step
+from railslip._numba import kernel, nrt_free_kernel, parallel_kernel  # noqa: F401 (generated module)
+from railslip.actuator import actuator_step_at
 from railslip.layouts import ACTUATOR, CHANNELS, CONTROLLER_STATE_SLOTS, METRICS, PLANT, \
     RUN, SCHEDULE, STATUS_NONFINITE, STATUS_OK, STATUS_TIMEOUT
-from railslip.measurement import acceleration_filter
-from railslip.observer import observer_step
+from railslip.measurement import acceleration_filter_update
+from railslip.observer import observer_update
 from railslip.plant import bounded_random_force, disturbance_torque, plant_step, \
     viscous_coefficient
 from railslip.slip import slip_ratio
@@ -50,6 +50,8 @@ KERNELS = ("_segment", "run_tabled", "run_kernel", "time_tables", "_one", "batch
 """Functions compiled as single-threaded kernels."""
 PARALLEL_KERNELS = ("batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
+NRT_FREE_KERNELS = ("_run_loop",)
+"""Functions compiled without reference counting (:func:`railslip._numba.nrt_free_kernel`)."""
 INLINE_DISPATCH = True
 """The generated per-step dispatchers are inlined into these loops (railslip.dispatch)."""
 
@@ -155,6 +157,22 @@ def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     same for every run of a batch; the values are those computed here otherwise,
     bit for bit.
     """
+    n_delay = int(act_p[A_DELAY])
+    return _run_loop(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise,
+                     wheel_noise, act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record,
+                     metrics, tables, np.zeros(n_delay + 1), np.zeros(1), np.zeros(1),
+                     np.zeros(1), np.zeros(CONTROLLER_STATE_SLOTS))
+
+
+def _run_loop(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wheel_noise,
+              act_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics, tables,
+              act_buffer, act_state, filt_state, obs_state, ctrl_state):
+    """The loop of :func:`run_tabled`, over work arrays its caller allocates (zeroed).
+
+    Kept apart so that no array the loop touches is allocated in it: numba then
+    emits no reference-count operation in the loop for the arrays the inlined
+    steps receive (each is an atomic instruction; docs/performance.md).
+    """
     dt = run_p[R_DT]
     t_max = run_p[R_TMAX]
     v_stop = run_p[R_VSTOP]
@@ -184,13 +202,8 @@ def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     status = STATUS_OK
     t_end = 0.0
 
-    act_buffer = np.zeros(n_delay + 1)
-    act_state = np.zeros(1)
-    filt_state = np.zeros(1)
     filt_state[0] = v
-    obs_state = np.zeros(1)
     obs_state[0] = -inertia / tau_obs * w
-    ctrl_state = np.zeros(CONTROLLER_STATE_SLOTS)
     design_normal = run_p[R_DESIGN_NORMAL]
     design_z = 0.0
     prev_accel = 0.0
@@ -199,6 +212,13 @@ def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
     max_rows = record.shape[0]
     n_steps = int(np.ceil(t_max / dt - 1e-9))
     n_tabled = tables.shape[0]
+    # loop invariants, computed once by the expressions the steps would use
+    filt_gain = -np.expm1(-dt / tau_f) if tau_f > 0.0 else 0.0
+    obs_direct = inertia / tau_obs
+    obs_input = plant_p[P_B0] - inertia / tau_obs
+    obs_gain = -np.expm1(-dt / tau_obs)
+    act_size = act_buffer.size
+    slot = 0  # k % act_size, kept as a counter (no integer division per step)
     k = 0
     for k in range(n_steps):
         t = k * dt
@@ -218,7 +238,7 @@ def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         v_m = v + (speed_noise[k] if speed_noise.size > 0 else 0.0)
         w_m = w + (wheel_noise[k] if wheel_noise.size > 0 else 0.0)
         if tau_f > 0.0:
-            accel = acceleration_filter(filt_state, v_m, tau_f, dt)
+            accel = acceleration_filter_update(filt_state, v_m, tau_f, filt_gain)
         else:
             accel = prev_accel
 
@@ -233,8 +253,11 @@ def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
         command, s_var, ta_hat = controller_step(ctrl_kind, ctrl_p, ctrl_state, design_mu, dt,
                                                  v_m, w_m, accel, lam_ref, ctrl_level, radius,
                                                  t_cap)
-        torque = actuator_step(act_buffer, k, act_state, command, t_cap, lag_f, lag_m)
-        ta_obs = observer_step(obs_state, w_m, torque, inertia, plant_p[P_B0], tau_obs, dt)
+        next_slot = slot + 1 if slot + 1 < act_size else 0  # (k + 1) % act_size
+        torque = actuator_step_at(act_buffer, slot, next_slot, act_state, command, t_cap,
+                                  lag_f, lag_m)
+        slot = next_slot
+        ta_obs = observer_update(obs_state, w_m, torque, obs_direct, obs_input, obs_gain)
         if tabled:  # disturbance_torque's product, in its order
             t_dist = plant_p[P_TD_RATIO] * torque * tables[k, T_DECAY] * tables[k, T_SINE]
         else:
@@ -305,7 +328,8 @@ def run_tabled(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, wh
             locked = True
         elif locked and lam < 0.9 * lock_threshold:
             locked = False
-        prev_accel = (v_new - v) / dt
+        if tau_f <= 0.0:
+            prev_accel = (v_new - v) / dt
         v = v_new
         w = w_new
         t_end = t + h

@@ -47,6 +47,13 @@ def acceleration_filter(state, measured_speed, tau, dt):
     after), which removes the half-sample bias of a held input: a speed ramp of
     slope ``a`` gives ``a`` to second order in ``dt / tau``.
     """
+    return acceleration_filter_update(state, measured_speed, tau, -np.expm1(-dt / tau))
+
+
+@step_kernel
+def acceleration_filter_update(state, measured_speed, tau, step_gain):
+    """:func:`acceleration_filter` with ``step_gain = 1 - exp(-dt / tau)`` given (a loop
+    computes it once; the same number, so the same result)."""
     start = state[0]
-    state[0] = start + -np.expm1(-dt / tau) * (measured_speed - start)
+    state[0] = start + step_gain * (measured_speed - start)
     return (measured_speed - 0.5 * (start + state[0])) / tau

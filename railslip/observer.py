@@ -28,9 +28,18 @@ def observer_step(state, wheel_speed, brake_torque, inertia, viscous, tau, dt):
     estimate is formed from the state at the start of the sample, then the
     low-pass moves over ``dt`` with the inputs held.
     """
-    estimate = inertia / tau * wheel_speed + state[0]
-    u = (viscous - inertia / tau) * wheel_speed + brake_torque
-    state[0] += -np.expm1(-dt / tau) * (u - state[0])
+    return observer_update(state, wheel_speed, brake_torque, inertia / tau,
+                           viscous - inertia / tau, -np.expm1(-dt / tau))
+
+
+@step_kernel
+def observer_update(state, wheel_speed, brake_torque, direct_gain, input_gain, step_gain):
+    """:func:`observer_step` with its constant factors given: ``direct_gain = J / tau``,
+    ``input_gain = B - J / tau`` and ``step_gain = 1 - exp(-dt / tau)`` (a loop
+    computes them once; the same numbers, so the same result)."""
+    estimate = direct_gain * wheel_speed + state[0]
+    u = input_gain * wheel_speed + brake_torque
+    state[0] += step_gain * (u - state[0])
     return estimate
 
 

@@ -73,12 +73,12 @@ def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_re
     else:
         switching = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
     bracket = (slip_ref * acceleration
-               + (1.0 / (radius * mass_n) + radius / inertia) * torque_a
-               - radius * viscous_n / inertia * wheel_speed
+               + p[18] * torque_a
+               - p[19] * wheel_speed
                + state[THETA_MASS] * phi_mass + state[THETA_VISCOUS] * phi_viscous
                + rho * error + reach_d * s + reach_k * switching)  # (45)
-    command = inertia / radius * bracket
-    state[MASS_ESTIMATE] = 1.0 / (1.0 / mass_n + state[THETA_MASS])
+    command = p[20] * bracket
+    state[MASS_ESTIMATE] = 1.0 / (p[17] + state[THETA_MASS])
     if (command >= max_torque and error > 0.0) or (command <= 0.0 and error < 0.0):
         return command, s, torque_a  # saturated: hold integral and estimates
     state[INTEGRAL] = integral
@@ -89,8 +89,17 @@ def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_re
     th_v = state[THETA_VISCOUS] + dt * gain_viscous * s * phi_viscous
     state[THETA_MASS] = min(max(th_m, p[11]), p[12])
     state[THETA_VISCOUS] = min(max(th_v, p[13]), p[14])
-    state[MASS_ESTIMATE] = 1.0 / (1.0 / mass_n + state[THETA_MASS])
+    state[MASS_ESTIMATE] = 1.0 / (p[17] + state[THETA_MASS])
     return command, s, torque_a
+
+
+def asmc_derived(mass_n, viscous_n, radius, inertia):
+    """The law's constant factors, packed with the gains so that the step does not
+    recompute them (the same expressions as written in (45), so the same numbers)."""
+    return {"inverse_nominal_mass": 1.0 / mass_n,
+            "adhesion_torque_gain": 1.0 / (radius * mass_n) + radius / inertia,
+            "viscous_gain": radius * viscous_n / inertia,
+            "command_gain": inertia / radius}
 
 
 @register("asmc", kind=ASMC)
@@ -146,7 +155,9 @@ class ASMController(Controller):
                        "adaptation_viscous", "nominal_mass", "nominal_viscous",
                        "nominal_normal_force", "wheel_radius", "wheel_inertia",
                        "theta_mass_min", "theta_mass_max", "theta_viscous_min",
-                       "theta_viscous_max", "integral_limit", "adaptation_window")
+                       "theta_viscous_max", "integral_limit", "adaptation_window",
+                       "inverse_nominal_mass", "adhesion_torque_gain", "viscous_gain",
+                       "command_gain")
     state_names = ("sliding_integral_m", "theta_mass", "theta_viscous", "mass_estimate_kg")
     step = asmc_step
     uses_design_mu = True
@@ -187,7 +198,8 @@ class ASMController(Controller):
                 "theta_viscous_min": -visc_n,
                 "theta_viscous_max": self.viscous_range * max(visc_n, 1e-12),
                 "integral_limit": self.integral_limit,
-                "adaptation_window": self.adaptation_window}
+                "adaptation_window": self.adaptation_window,
+                **asmc_derived(mass_n, visc_n, vehicle.wheel_radius, vehicle.wheel_inertia)}
 
     def design_normal_force(self, normal_force):
         """N_n: the nominal normal force (default the scenario's initial one) [N]."""
