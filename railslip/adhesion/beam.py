@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel, step_kernel
+from .._numba import kernel, nrt_free_kernel, step_kernel
 from ..slip import MIN_SPEED
 from ..validation import check_number
 from .base import CREEP_EXPONENT, AdhesionModel, FitSpec, register
@@ -24,7 +24,7 @@ from .base import CREEP_EXPONENT, AdhesionModel, FitSpec, register
 BEAM = 0
 
 
-@kernel
+@nrt_free_kernel
 def beam_mu_and_slope(p, slip_ratio, speed, normal_force, rail_level):
     """Adhesion coefficient of eq. (10) and its derivative with respect to slip ratio.
 
@@ -55,7 +55,7 @@ def beam_mu_and_slope(p, slip_ratio, speed, normal_force, rail_level):
     return sign * mu, dmu
 
 
-@kernel
+@nrt_free_kernel
 def beam_mu(p, slip_velocity, speed, normal_force, rail_level):
     """Adhesion coefficient and d mu / d slip_velocity [s/m] for the stateless beam."""
     lam_speed = speed if speed > MIN_SPEED else MIN_SPEED

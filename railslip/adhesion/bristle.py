@@ -26,13 +26,13 @@ from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative
 BRISTLE = 1
 
 
-@kernel
+@step_kernel
 def bristle_level(p, abs_slip_velocity, rail_level):
     """Friction level g = 1 / h(sigma), h = beta + gamma |sigma| (eq. 24), scaled by the rail."""
     return rail_level / (p[FIRST_LEVEL_PARAMETER] + p[FIRST_LEVEL_PARAMETER + 1] * abs_slip_velocity)
 
 
-@kernel
+@step_kernel
 def bristle_stiffness_factor(p, rail_level):
     """Creep-stiffness factor c^n of the rail (n = creep exponent, p[6]; R6)."""
     n = p[6]

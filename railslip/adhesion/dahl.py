@@ -18,7 +18,7 @@ from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative
 DAHL = 2
 
 
-@kernel
+@step_kernel
 def dahl_level(p, abs_slip_velocity, rail_level):
     """Friction level g = mu_c (Coulomb), scaled by the rail."""
     return rail_level * p[FIRST_LEVEL_PARAMETER]

@@ -30,7 +30,7 @@ STIFFNESS, RENEWAL, DAMPING, VISCOUS = range(len(FAMILY_PARAMETERS))
 FIRST_LEVEL_PARAMETER = len(FAMILY_PARAMETERS)
 
 
-@kernel
+@step_kernel
 def relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_factor=1.0):
     """Rate A [1/s] of the linear z-equation at frozen sigma and r w.
 

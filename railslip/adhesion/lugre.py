@@ -19,7 +19,7 @@ from .dynamic import FAMILY_PARAMETERS, FIRST_LEVEL_PARAMETER, family_derivative
 LUGRE = 3
 
 
-@kernel
+@step_kernel
 def lugre_level(p, abs_slip_velocity, rail_level):
     """Stribeck friction level g(sigma) of eqs. (14)/(17), scaled by the rail."""
     mu_c = p[FIRST_LEVEL_PARAMETER]

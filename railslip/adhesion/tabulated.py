@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel, step_kernel
+from .._numba import kernel, nrt_free_kernel, step_kernel
 from ..slip import MIN_SPEED
 from .base import AdhesionModel, register
 
@@ -41,7 +41,7 @@ _MUS = _SLIPS + MAX_SPEEDS * MAX_POINTS
 ABSCISSAE = ("slip_ratio", "slip_velocity")
 
 
-@kernel
+@nrt_free_kernel
 def _curve(p, j, x):
     """mu and d mu / dx of curve ``j`` at abscissa ``x >= 0``."""
     n = int(p[_COUNTS + j])
@@ -60,7 +60,7 @@ def _curve(p, j, x):
     return m0, 0.0
 
 
-@kernel
+@nrt_free_kernel
 def tabulated_mu(p, slip_velocity, speed, rail_level):
     """Interpolated mu and d mu / d sigma [s/m]."""
     sign = 1.0 if slip_velocity >= 0.0 else -1.0

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, nrt_free_kernel
 from ..slip import slip_ratio
 from ..validation import check_number
 from .asmc import MASS_ESTIMATE, ASMController, asmc_step
@@ -85,7 +85,7 @@ _STATE_NAMES = ("sliding_integral_m", "theta_mass", "theta_viscous", "brake_torq
                 "search_state")
 
 
-@kernel
+@nrt_free_kernel
 def asmc_observer_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref,
                        rail_level, radius, max_torque):
     """One sample: observer, peak search (slope sign or extremum seeking), then the

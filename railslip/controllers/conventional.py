@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel
+from .._numba import kernel, nrt_free_kernel
 from ..adhesion import AdhesionModel
 from ..validation import check_number
 from .base import Controller, register
@@ -68,7 +68,7 @@ APPLY, HOLD, VENT, LOCKOUT = 0.0, 1.0, 2.0, 3.0
  P_TAU, P_MIN_SPEED, P_FEEDBACK, P_HYST, P_SYNC, P_SYNC_T) = range(15)
 
 
-@kernel
+@nrt_free_kernel
 def conventional_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_ref,
                       rail_level, radius, max_torque):
     """One sample of the conventional WSP (module docstring).
