@@ -46,15 +46,16 @@ def polach_mu(p, slip_velocity, speed, normal_force, rail_level):
     ``p = [mu_0, A, B, k_A, k_S, C, a, b, Q_ref]`` (SI: B in s/m, C in N/m^3,
     a, b in m, Q_ref in N).
     """
-    mu_0 = p[0] * rail_level
-    share = p[1]
-    decay = p[2]
-    k_a = p[3]
-    k_s = p[4]
-    stiffness = p[5]
-    a = p[6]
-    b = p[7]
-    q_ref = p[8]
+    return polach_curve(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], slip_velocity,
+                        speed, normal_force, rail_level)
+
+
+@kernel
+def polach_curve(mu_0, share, decay, k_a, k_s, stiffness, a, b, q_ref, slip_velocity, speed,
+                 normal_force, rail_level):
+    """:func:`polach_mu` with the parameters as numbers (a blend of two curves, as in
+    :mod:`.recovery`, passes its own without packing an array)."""
+    mu_0 = mu_0 * rail_level
     if mu_0 <= 0.0 or normal_force <= 0.0:
         return 0.0, 0.0
     if q_ref > 0.0:  # Hertz: the half-axes grow as the cube root of the load

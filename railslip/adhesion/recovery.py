@@ -33,7 +33,7 @@ import numpy as np
 from .._numba import kernel, step_kernel
 from ..slip import MIN_SPEED
 from .base import AdhesionModel, register
-from .polach import polach_mu
+from .polach import polach_curve
 
 
 @kernel
@@ -47,19 +47,11 @@ def recovery_weight(tau, conditioning):
 def recovery_mu(p, conditioning, slip_velocity, speed, normal_force, rail_level):
     """Blended mu, d mu / d sigma, and the weight, at the conditioning ``W`` [J/m]."""
     lam = recovery_weight(p[13], conditioning)
-    # Polach layouts [mu_0, A, B, k_A, k_S, C, a, b, Q_ref] of the two curves
-    deg = np.empty(9)
-    rec = np.empty(9)
-    for q in range(5):
-        deg[q] = p[q]
-        rec[q] = p[5 + q]
-    for q in range(3):
-        deg[5 + q] = p[10 + q]
-        rec[5 + q] = p[10 + q]
-    deg[8] = p[15]
-    rec[8] = p[15]
-    mu_d, dmu_d = polach_mu(deg, slip_velocity, speed, normal_force, rail_level)
-    mu_r, dmu_r = polach_mu(rec, slip_velocity, speed, normal_force, rail_level)
+    # the two Polach curves [mu_0, A, B, k_A, k_S] share [C, a, b] = p[10:13], Q_ref = p[15]
+    mu_d, dmu_d = polach_curve(p[0], p[1], p[2], p[3], p[4], p[10], p[11], p[12], p[15],
+                               slip_velocity, speed, normal_force, rail_level)
+    mu_r, dmu_r = polach_curve(p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[15],
+                               slip_velocity, speed, normal_force, rail_level)
     return (1.0 - lam) * mu_d + lam * mu_r, (1.0 - lam) * dmu_d + lam * dmu_r, lam
 
 
