@@ -25,7 +25,7 @@ absolute for that reason. At each sample ``t_k = k dt``:
 import numba
 import numpy as np
 
-from railslip._numba import kernel, parallel_kernel  # noqa: F401 (used by the generated module)
+from railslip._numba import kernel, nrt_free_kernel, parallel_kernel  # noqa: F401 (generated module)
 from railslip.actuator import actuator_step
 from railslip.adhesion.curtius_kniffler import speed_law_factor
 from railslip.layouts import CONTROLLER_STATE_SLOTS, SCHEDULE, STATUS_NONFINITE, STATUS_OK, \
@@ -41,8 +41,13 @@ from railslip.vehicle.plant import vehicle_plant_step
 # The generated dispatchers; None until compiled (see railslip.dispatch).
 adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
-KERNELS = ("_segment_v", "valve_channel", "run_vehicle", "_one_vehicle", "vehicle_batch_serial")
+KERNELS = ("_segment_v", "run_vehicle", "_one_vehicle", "vehicle_batch_serial")
 """Functions compiled as single-threaded kernels."""
+NRT_FREE_KERNELS = ("valve_channel", "_vehicle_loop")
+"""Functions compiled without reference counting (:func:`railslip._numba.nrt_free_kernel`)."""
+NRT_FREE_DISPATCH = True
+"""The generated per-step dispatchers (called, not inlined, here) are compiled without
+reference counting too (railslip.dispatch)."""
 PARALLEL_KERNELS = ("vehicle_batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
 
@@ -272,6 +277,28 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     ``(n, P)`` one controller instance per axle. ``record`` is ``(rows, NV + n NA)``.
     """
     n = axle_p.shape[0]
+    max_delay = 0
+    for i in range(n):
+        max_delay = max(max_delay, int(axle_p[i, X_DELAY]))
+    # the deposit's cells, as _vehicle_loop counts them
+    conditioning = run_p[R_CONDITIONING] > 0.0
+    n_cells = int(veh_p[V_SPEED0] * run_p[R_TMAX] / run_p[R_CELL]) + 2 if conditioning else 0
+    return _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics,
+                         np.zeros((33, n)), np.zeros((4, n), dtype=np.int64),
+                         np.zeros((7, n), dtype=np.bool_), np.zeros((n, max_delay + 1)),
+                         np.zeros((n, 1)), np.zeros((n, CONTROLLER_STATE_SLOTS)), np.zeros(1),
+                         np.zeros((n, 3)), np.zeros((n, n_cells)))
+
+
+def _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, wheel_noise,
+                  speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p, ctrl_adh_kind,
+                  ctrl_adh_p, record, metrics, axle_metrics, fwork, iwork, bwork, act_buffer,
+                  act_state, ctrl_state, filt_state, valves, deposit):
+    """The loop of :func:`run_vehicle`, over the work arrays it allocates (zeroed): rows of
+    ``fwork``, ``iwork`` and ``bwork`` are the per-axle vectors. Compiled without numba's
+    reference counting (:func:`railslip._numba.nrt_free_kernel`): it allocates nothing.
+    """
+    n = axle_p.shape[0]
     dt = run_p[R_DT]
     t_max = run_p[R_TMAX]
     v_stop = run_p[R_VSTOP]
@@ -289,11 +316,11 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     cell = run_p[R_CELL]
 
     v = veh_p[V_SPEED0]
-    w = np.empty(n)
-    radius = np.empty(n)
-    nominal = np.empty(n)
-    inertia = np.empty(n)
-    viscous = np.empty(n)
+    w = fwork[0]
+    radius = fwork[1]
+    nominal = fwork[2]
+    inertia = fwork[3]
+    viscous = fwork[4]
     max_delay = 0
     for i in range(n):
         radius[i] = axle_p[i, X_RADIUS]
@@ -307,52 +334,48 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     for i in range(n):
         ke0 += 0.5 * inertia[i] * w[i] * w[i]
 
-    z = np.zeros(n)
-    design_z = np.zeros(n)
-    act_buffer = np.zeros((n, max_delay + 1))
-    act_state = np.zeros((n, 1))
-    ctrl_state = np.zeros((n, CONTROLLER_STATE_SLOTS))
-    filt_state = np.zeros(1)
-    normal = np.empty(n)
-    level = np.empty(n)
-    w_m = np.empty(n)
-    torque = np.empty(n)
-    command = np.empty(n)
-    s_var = np.empty(n)
-    t_dist = np.empty(n)
-    f_rand = np.zeros(n)
-    mu_star = np.empty(n)
-    dmu = np.empty(n)
-    dz = np.empty(n)
-    z_t = np.empty(n)
-    lam = np.empty(n)
-    w_new = np.empty(n)
-    dsig = np.empty(n)
-    f_adh = np.empty(n)
-    locked_work = np.zeros(n, dtype=np.bool_)
-    wheel_locked = np.zeros(n, dtype=np.bool_)
-    pointer = np.zeros(n, dtype=np.int64)
-    contaminated = np.zeros(n, dtype=np.bool_)
-    cell_of = np.zeros(n, dtype=np.int64)
-    z_eval = np.zeros(n)
+    z = fwork[5]
+    design_z = fwork[6]
+    normal = fwork[7]
+    level = fwork[8]
+    w_m = fwork[9]
+    torque = fwork[10]
+    command = fwork[11]
+    s_var = fwork[12]
+    t_dist = fwork[13]
+    f_rand = fwork[14]
+    mu_star = fwork[15]
+    dmu = fwork[16]
+    dz = fwork[17]
+    z_t = fwork[18]
+    lam = fwork[19]
+    w_new = fwork[20]
+    dsig = fwork[21]
+    f_adh = fwork[22]
+    locked_work = bwork[0]
+    wheel_locked = bwork[1]
+    pointer = iwork[0]
+    contaminated = bwork[2]
+    cell_of = iwork[1]
+    z_eval = fwork[23]
     # the pneumatic cylinders and the WSP channels
-    pressure = np.zeros(n)
-    air = np.zeros(n)
-    fraction = np.zeros(n)
-    held_w = np.zeros(n)
-    lockout = np.zeros(n, dtype=np.bool_)
-    vent_time = np.zeros(n)
-    clear_time = np.zeros(n)
-    valves = np.zeros((n, 3))
+    pressure = fwork[24]
+    air = fwork[25]
+    fraction = fwork[26]
+    held_w = fwork[27]
+    lockout = bwork[3]
+    vent_time = fwork[28]
+    clear_time = fwork[29]
     # per-axle switches, read once: the EP path under a continuous command skips them
-    pneumatic = np.zeros(n, dtype=np.bool_)
-    channel = np.zeros(n, dtype=np.bool_)
-    sensor_fault = np.zeros(n, dtype=np.bool_)
-    slot_fraction = np.full(n, -1, dtype=np.int64)
-    slide0 = np.empty(n)
-    slide1 = np.empty(n)
-    max_torque = np.empty(n)
-    leader = np.empty(n, dtype=np.int64)
+    pneumatic = bwork[4]
+    channel = bwork[5]
+    sensor_fault = bwork[6]
+    slot_fraction = iwork[2]
+    slot_fraction[:] = -1
+    slide0 = fwork[30]
+    slide1 = fwork[31]
+    max_torque = fwork[32]
+    leader = iwork[3]
     any_pneumatic = False
     for i in range(n):
         pneumatic[i] = axle_p[i, X_ACT_KIND] > 0.5
@@ -367,7 +390,6 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     # energy per metre of rail each axle has left on each cell (models conditioned by
     # the track only): axle i sees what axles 0..i-1 left where it is
     n_cells = int(v * t_max / cell) + 2 if conditioning else 0
-    deposit = np.zeros((n, n_cells))
     for q in range(N_AXLE_METRICS):
         for i in range(n):
             axle_metrics[i, q] = 0.0
