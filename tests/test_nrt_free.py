@@ -1,0 +1,90 @@
+"""The simulation loops compiled without numba's reference counting (issue 12).
+
+:func:`railslip._numba.nrt_free_kernel` compiles with numba's private option
+``_nrt=False``. These tests pin what the option is relied on for: the loops are
+compiled that way, their machine code holds no reference-count call, and an
+allocation written into such a function fails to compile instead of changing
+what it does. That the results are unchanged is pinned by
+tests/test_pinned_metrics.py.
+"""
+import os
+import re
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from numba.core.errors import TypingError
+
+import railslip.presets  # noqa: F401
+from railslip import engine
+from railslip._numba import nrt_free_kernel
+from railslip.dispatch import compiled
+from railslip.vehicle import engine as vehicle_engine
+
+
+def test_the_loops_are_compiled_without_the_runtime():
+    assert "_run_loop" in engine.NRT_FREE_KERNELS
+    assert {"_vehicle_loop", "valve_channel"} <= set(vehicle_engine.NRT_FREE_KERNELS)
+    quarter = compiled()
+    vehicle = compiled(vehicle_engine)
+    for module, names in ((quarter, engine.NRT_FREE_KERNELS),
+                          (vehicle, vehicle_engine.NRT_FREE_KERNELS)):
+        for name in names:
+            assert getattr(module, name).targetoptions.get("_nrt") is False, name
+    # the vehicle's dispatchers are called per axle, not inlined: compiled the same way
+    for name in ("adhesion_step", "adhesion_limit", "controller_step"):
+        assert getattr(vehicle, name).targetoptions.get("_nrt") is False, name
+    # and the quarter loops keep the runtime where they allocate (the run's work arrays)
+    assert quarter.run_tabled.targetoptions.get("_nrt", True) is not False
+
+
+def test_an_allocation_in_an_nrt_free_kernel_fails_to_compile():
+    def allocates(n):
+        return np.zeros(n).sum()
+
+    with pytest.raises(TypingError):
+        nrt_free_kernel(allocates)(3)
+
+    def views(a):  # views allocate nothing: allowed
+        return a[1:].sum()
+
+    assert nrt_free_kernel(views)(np.arange(4.0)) == 6.0
+
+
+_INSPECT = textwrap.dedent("""
+    import re
+    import railslip.presets
+    from railslip.dispatch import compiled
+    from railslip.scenario import get_scenario
+    from railslip.simulation import simulate
+    from railslip.vehicle import engine as vehicle_engine, get_vehicle_scenario, simulate_vehicle
+
+    simulate(get_scenario("paper-section7").replace(max_time=0.01), record=False)
+    simulate_vehicle(get_vehicle_scenario("paper-vehicle").replace(max_time=0.01), record=False)
+
+    def body(ir, name):
+        # the function itself (not the wrappers numba adds, nor the callees linked in)
+        head = re.search(r"^define [^\\n]*@_ZN[^\\n]*" + name + r"B[^\\n]*\\{$", ir, re.M)
+        return ir[head.start():ir.index("\\n}\\n", head.start())]
+
+    for module, name in ((compiled(), "_run_loop"), (compiled(vehicle_engine), "_vehicle_loop")):
+        f = getattr(module, name)
+        text = body(f.inspect_llvm(f.signatures[0]), name)
+        print(name, len(text), len(re.findall(r"call void @NRT_(incref|decref)", text)))
+""")
+
+
+def test_the_compiled_loops_hold_no_reference_count_call(tmp_path):
+    """Compiled afresh (an empty cache: numba inspects no cached code), the loops'
+    LLVM IR holds no NRT_incref / NRT_decref call (about 20 s of compilation)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", _INSPECT], capture_output=True, text=True,
+                         env=env, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = [line.split() for line in out.stdout.splitlines() if line.strip()]
+    assert [r[0] for r in rows] == ["_run_loop", "_vehicle_loop"]
+    for name, size, calls in rows:
+        assert int(size) > 10_000, name  # the loop itself was found, not a stub
+        assert int(calls) == 0, f"{name}: {calls} reference-count calls"
