@@ -23,7 +23,7 @@ import sys
 import tempfile
 
 from . import engine as _engine_module
-from ._numba import source_digest, step_kernel
+from ._numba import nrt_free_kernel, source_digest, step_kernel
 from .components import ADHESION_LIMIT_ARGS, ADHESION_MODELS, ADHESION_STEADY_ARGS, \
     ADHESION_STEP_ARGS, CONTROLLER_STEP_ARGS, CONTROLLERS, LOCK, registry_digest
 
@@ -55,7 +55,7 @@ def generate(template=None):
     source uses. ``template`` is the engine module whose loops are compiled
     (default :mod:`railslip.engine`)."""
     template = template or _engine_module
-    bindings = {INLINE: step_kernel}
+    bindings = {INLINE: step_kernel, "nrt_free_kernel": nrt_free_kernel}
     # a template opts in (railslip.engine, railslip.stepping); the others call the
     # dispatchers (the vehicle engine, with a call site per axle, compiled 1.8x slower
     # with them inlined: docs/performance.md)
@@ -83,7 +83,7 @@ def generate(template=None):
         "",
         _dispatcher("adhesion_step", ADHESION_STEP_ARGS, 4, adh_step, step_decorator),
         "",
-        _dispatcher("adhesion_steady", ADHESION_STEADY_ARGS, 1, adh_steady),
+        _dispatcher("adhesion_steady", ADHESION_STEADY_ARGS, 1, adh_steady, "nrt_free_kernel"),
         "",
         _dispatcher("adhesion_limit", ADHESION_LIMIT_ARGS, 1, adh_limit, step_decorator),
         "",

@@ -41,7 +41,7 @@ def relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_facto
             + p[RENEWAL] * abs(wheel_linear_speed))
 
 
-@kernel
+@step_kernel
 def family_steady(p, level, slip_velocity, wheel_linear_speed, stiffness_factor=1.0):
     """Closed-form steady state: mu = sigma0 sigma / A + sigma2 sigma."""
     rate = relaxation_rate(p, level, slip_velocity, wheel_linear_speed, stiffness_factor)
