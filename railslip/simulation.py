@@ -109,7 +109,7 @@ def simulate(scenario, record=True):
     inputs, rows = kernel_inputs(scenario, record)
     metrics = np.zeros(METRICS.size)
     run_kernel = compiled().run_kernel
-    if rows > EXACT_RECORD_ROWS:
+    if rows * RECORD_WIDTH * 8 > EXACT_RECORD_BYTES:
         # The worst case (max_time) can be far longer than the run: a metrics-only pass
         # (constant memory, same result) gives the run's length, then the record is
         # allocated exactly. The kernel is deterministic, so both passes agree.
@@ -122,8 +122,14 @@ def simulate(scenario, record=True):
     return SimulationResult.from_kernel(scenario, data[:n], metrics)
 
 
-EXACT_RECORD_ROWS = 200_000
-"""Above this many worst-case rows, :func:`simulate` sizes the record from a first pass."""
+EXACT_RECORD_BYTES = 256 * 2 ** 20
+"""Above this size of the worst-case record (``max_time / dt`` rows) [bytes],
+:func:`simulate` sizes the record from a metrics-only first pass; up to it, it
+allocates the worst case and runs once. ``np.zeros`` of that size maps memory the
+system zeroes page by page as it is first written, so the rows the run never
+reaches cost neither time nor resident memory (the vehicle's ``simulate_vehicle``
+does the same). A Section 7 run (200 s worst case, 54 MB) runs once: 16.7 -> 10.6
+ms with its record (docs/performance.md)."""
 
 
 __all__ = ["CHANNELS", "METRICS", "STATUS_NONFINITE", "STATUS_TIMEOUT", "kernel_inputs",

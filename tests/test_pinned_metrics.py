@@ -111,3 +111,25 @@ def test_compiled_peak_search_equals_scipys_bit_for_bit(name):
             for normal_force in (20e3, 34.5e3):
                 assert AdhesionModel.peak(model, speed, level, normal_force) == \
                     _scipy_peak(model, speed, level, normal_force), (speed, level, normal_force)
+
+
+def test_the_record_is_the_same_with_and_without_the_sizing_pass(monkeypatch):
+    """simulate allocates the worst-case record and runs once up to
+    EXACT_RECORD_BYTES, else sizes it from a metrics-only pass first: same series."""
+    import railslip.simulation as simulation
+
+    sc = get_scenario("paper-section7").replace(max_time=3.0, record_interval=0.01)
+    once = simulate(sc)
+    limit = simulation.EXACT_RECORD_BYTES
+    monkeypatch.setattr(simulation, "EXACT_RECORD_BYTES", 0)
+    twice = simulate(sc)
+    assert list(once.metrics) == list(twice.metrics)
+    assert np.array_equal(list(once.metrics.values()), list(twice.metrics.values()),
+                          equal_nan=True)  # the run has not stopped at 3 s: NaN distance
+    assert list(once.series) == list(twice.series)
+    for name in once.series:
+        assert np.array_equal(once.series[name], twice.series[name], equal_nan=True), name
+    # the Section 7 case itself runs once (its 200 s worst case is 54 MB)
+    full = get_scenario("paper-section7")
+    rows = int(np.ceil(full.max_time / full.dt)) + 1
+    assert rows * simulation.RECORD_WIDTH * 8 <= limit
