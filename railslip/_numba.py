@@ -75,8 +75,15 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 
 
 def kernel(func):
-    """Compile ``func`` as a no-Python, cached numba kernel."""
-    return _njit(cache=True, fastmath=False, nogil=True)(func)
+    """Compile ``func`` as a no-Python, cached numba kernel (with numba's runtime).
+
+    ``_nrt=True`` is said explicitly: numba compiles a callee with its first
+    caller's flags unless the callee has its own, so a kernel first reached from
+    a loop compiled without the runtime (:func:`nrt_free_kernel`) would lose it,
+    and one that allocates (a user component's step with a scratch array) would
+    fail to compile (tests/test_nrt_free.py).
+    """
+    return _njit(cache=True, fastmath=False, nogil=True, _nrt=True)(func)
 
 
 def step_kernel(func):
@@ -84,13 +91,15 @@ def step_kernel(func):
 
     For the small kernels the simulation loop calls at every step (a component's
     step, the dispatchers, the actuator, the sensors' filters): numba inlines
-    their IR into the caller (``inline="always"``), so the call passes no array
-    and pays none of the atomic reference-count operations a compiled call with
-    array arguments costs (docs/performance.md). The function stays callable on
-    its own, compiled as :func:`kernel` does. Same arithmetic, bit-identical
-    results: inlining changes where the code is, not what it computes.
+    their IR into the caller (``inline="always"``), so there is no call. (Inlined
+    code that binds an array still costs reference-count operations in a caller
+    compiled with the runtime; the loops are compiled without it,
+    :func:`nrt_free_kernel`, so code inlined into them must allocate nothing.)
+    The function stays callable on its own, compiled as :func:`kernel` does. Same
+    arithmetic, bit-identical results: inlining changes where the code is, not
+    what it computes.
     """
-    return _njit(cache=True, fastmath=False, nogil=True, inline="always")(func)
+    return _njit(cache=True, fastmath=False, nogil=True, inline="always", _nrt=True)(func)
 
 
 def parallel_kernel(func):

@@ -45,12 +45,12 @@ from railslip.slip import slip_ratio
 # The generated dispatchers (see the module docstring); None until compiled.
 adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
-KERNELS = ("_segment", "run_tabled", "run_kernel", "time_tables", "_one", "batch_serial",
+KERNELS = ("run_tabled", "run_kernel", "time_tables", "_one", "batch_serial",
            "steady_array", "steady_peak")
 """Functions compiled as single-threaded kernels."""
 PARALLEL_KERNELS = ("batch_parallel",)
 """Functions compiled with numba's parallel ``prange``."""
-NRT_FREE_KERNELS = ("_run_loop",)
+NRT_FREE_KERNELS = ("_run_loop", "_segment")
 """Functions compiled without reference counting (:func:`railslip._numba.nrt_free_kernel`)."""
 INLINE_DISPATCH = True
 """The generated per-step dispatchers are inlined into these loops (railslip.dispatch)."""
@@ -183,7 +183,6 @@ def _run_loop(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, whe
     tau_obs = run_p[R_TAU_OBS]
     radius = plant_p[P_RADIUS]
     inertia = plant_p[P_INERTIA]
-    n_delay = int(act_p[A_DELAY])
     lag_f = act_p[A_LAG]
     lag_m = act_p[A_MEAN]
     t_cap = act_p[A_TMAX]
@@ -213,7 +212,8 @@ def _run_loop(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, whe
     n_steps = int(np.ceil(t_max / dt - 1e-9))
     n_tabled = tables.shape[0]
     # loop invariants, computed once by the expressions the steps would use
-    filt_gain = -np.expm1(-dt / tau_f) if tau_f > 0.0 else 0.0
+    filtered = tau_f > 0.0  # else the true acceleration of the previous step (prev_accel)
+    filt_gain = -np.expm1(-dt / tau_f) if filtered else 0.0
     obs_direct = inertia / tau_obs
     obs_input = plant_p[P_B0] - inertia / tau_obs
     obs_gain = -np.expm1(-dt / tau_obs)
@@ -237,7 +237,7 @@ def _run_loop(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, whe
         # 2. sensors
         v_m = v + (speed_noise[k] if speed_noise.size > 0 else 0.0)
         w_m = w + (wheel_noise[k] if wheel_noise.size > 0 else 0.0)
-        if tau_f > 0.0:
+        if filtered:
             accel = acceleration_filter_update(filt_state, v_m, tau_f, filt_gain)
         else:
             accel = prev_accel
@@ -328,7 +328,7 @@ def _run_loop(run_p, plant_p, schedule, adh_kind, adh_p, noise, speed_noise, whe
             locked = True
         elif locked and lam < 0.9 * lock_threshold:
             locked = False
-        if tau_f <= 0.0:
+        if not filtered:
             prev_accel = (v_new - v) / dt
         v = v_new
         w = w_new

@@ -128,8 +128,8 @@ EXACT_RECORD_BYTES = 256 * 2 ** 20
 allocates the worst case and runs once. ``np.zeros`` of that size maps memory the
 system zeroes page by page as it is first written, so the rows the run never
 reaches cost neither time nor resident memory (the vehicle's ``simulate_vehicle``
-does the same). A Section 7 run (200 s worst case, 54 MB) runs once: 16.7 -> 10.6
-ms with its record (docs/performance.md)."""
+does the same). A Section 7 run (200 s worst case, 54 MB) runs once: 20.9 -> 12.1
+ms with its record (benchmarks/bench.py, docs/performance.md)."""
 
 
 __all__ = ["CHANNELS", "METRICS", "STATUS_NONFINITE", "STATUS_TIMEOUT", "kernel_inputs",

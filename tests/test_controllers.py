@@ -170,3 +170,41 @@ def test_section7_asmc_bristle_mass_estimate_follows_the_mass_step():
     assert 1 / (1 / 3517 + hi) < at(5.0) < 1 / (1 / 3517 + lo)
     # after the step at 25 s the estimate moves towards the true 5,276 kg
     assert abs(at(45.0) - 5276.0) < 0.6 * abs(at(25.0) - 5276.0)
+
+
+def test_asmc_constant_factors_come_from_the_packed_values():
+    """The ASMC's factors of (45) are packed after its gains (issue 12) and computed
+    from the packed float64 values, as the step computed them before: whatever the
+    fields' types (a float32 mass divides in float64) and whatever a subclass's
+    parameter_values changes."""
+    from dataclasses import dataclass
+
+    from railslip.controllers import asmc
+    from railslip.plant import Vehicle
+
+    names = asmc.ASMController.parameter_names
+    assert [names.index(n) for n in ("nominal_mass", "nominal_viscous", "wheel_radius",
+                                     "wheel_inertia")] == [6, 7, 9, 10]
+    assert [names.index(n) for n in ("inverse_nominal_mass", "adhesion_torque_gain",
+                                     "viscous_gain", "command_gain")] == [
+        asmc.INVERSE_MASS, asmc.ADHESION_GAIN, asmc.VISCOUS_GAIN, asmc.COMMAND_GAIN]
+
+    def expected(p):
+        m, b, r, j = (float(p[i]) for i in (6, 7, 9, 10))
+        return [1.0 / m, 1.0 / (r * m) + r / j, r * b / j, j / r]
+
+    p = asmc.ASMController(design_model="bristle", nominal_mass=np.float32(3517.3)).parameters(
+        Vehicle(), 34500.0)
+    assert p.dtype == np.float64
+    assert p[17:21].tolist() == expected(p)
+
+    @dataclass(frozen=True)
+    class Heavier(asmc.ASMController):  # a subclass that changes a nominal value
+        def parameter_values(self, vehicle, normal_force):
+            values = super().parameter_values(vehicle, normal_force)
+            values["nominal_mass"] = 2.0 * values["nominal_mass"]
+            return values
+
+    q = Heavier(design_model="bristle").parameters(Vehicle(), 34500.0)
+    assert q[6] == 2.0 * Vehicle().mass
+    assert q[17:21].tolist() == expected(q)

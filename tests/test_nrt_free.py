@@ -88,3 +88,25 @@ def test_the_compiled_loops_hold_no_reference_count_call(tmp_path):
     for name, size, calls in rows:
         assert int(size) > 10_000, name  # the loop itself was found, not a stub
         assert int(calls) == 0, f"{name}: {calls} reference-count calls"
+
+
+def test_a_kernel_first_reached_from_an_nrt_free_loop_keeps_the_runtime():
+    """numba compiles a callee with its first caller's flags unless it has its own:
+    railslip.kernel says _nrt=True, so a component kernel that allocates (a user's
+    step with a scratch array) still compiles when an NRT-free loop reaches it first."""
+    from railslip._numba import kernel
+
+    @kernel
+    def scratch(x):
+        a = np.zeros(3)
+        a[0] = x
+        return a.sum()
+
+    def loop(n):
+        s = 0.0
+        for _ in range(n):
+            s += scratch(1.5)
+        return s
+
+    assert nrt_free_kernel(loop)(4) == 6.0
+    assert scratch.targetoptions.get("_nrt") is True

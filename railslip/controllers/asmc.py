@@ -34,6 +34,9 @@ ASMC = 1
 
 # layout of the state array (the names are ASMController.state_names)
 INTEGRAL, THETA_MASS, THETA_VISCOUS, MASS_ESTIMATE = 0, 1, 2, 3
+# slots of the law's constant factors in p, after the gains (ASMController.parameter_names;
+# filled by ASMController.parameters from the packed values, asmc_derived)
+INVERSE_MASS, ADHESION_GAIN, VISCOUS_GAIN, COMMAND_GAIN = 17, 18, 19, 20
 
 
 @step_kernel
@@ -73,12 +76,12 @@ def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_re
     else:
         switching = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
     bracket = (slip_ref * acceleration
-               + p[18] * torque_a
-               - p[19] * wheel_speed
+               + p[ADHESION_GAIN] * torque_a
+               - p[VISCOUS_GAIN] * wheel_speed
                + state[THETA_MASS] * phi_mass + state[THETA_VISCOUS] * phi_viscous
                + rho * error + reach_d * s + reach_k * switching)  # (45)
-    command = p[20] * bracket
-    state[MASS_ESTIMATE] = 1.0 / (p[17] + state[THETA_MASS])
+    command = p[COMMAND_GAIN] * bracket
+    state[MASS_ESTIMATE] = 1.0 / (p[INVERSE_MASS] + state[THETA_MASS])
     if (command >= max_torque and error > 0.0) or (command <= 0.0 and error < 0.0):
         return command, s, torque_a  # saturated: hold integral and estimates
     state[INTEGRAL] = integral
@@ -89,13 +92,18 @@ def asmc_step(p, state, design_mu, dt, speed, wheel_speed, acceleration, slip_re
     th_v = state[THETA_VISCOUS] + dt * gain_viscous * s * phi_viscous
     state[THETA_MASS] = min(max(th_m, p[11]), p[12])
     state[THETA_VISCOUS] = min(max(th_v, p[13]), p[14])
-    state[MASS_ESTIMATE] = 1.0 / (p[17] + state[THETA_MASS])
+    state[MASS_ESTIMATE] = 1.0 / (p[INVERSE_MASS] + state[THETA_MASS])
     return command, s, torque_a
 
 
 def asmc_derived(mass_n, viscous_n, radius, inertia):
     """The law's constant factors, packed with the gains so that the step does not
-    recompute them (the same expressions as written in (45), so the same numbers)."""
+    recompute them (the same expressions as written in (45), so the same numbers).
+
+    :meth:`ASMController.parameters` evaluates them on the packed float64 values
+    ``p[6]``, ``p[7]``, ``p[9]``, ``p[10]``, as the step did, whatever types the
+    fields had and whatever a subclass's ``parameter_values`` changed.
+    """
     return {"inverse_nominal_mass": 1.0 / mass_n,
             "adhesion_torque_gain": 1.0 / (radius * mass_n) + radius / inertia,
             "viscous_gain": radius * viscous_n / inertia,
@@ -200,6 +208,17 @@ class ASMController(Controller):
                 "integral_limit": self.integral_limit,
                 "adaptation_window": self.adaptation_window,
                 **asmc_derived(mass_n, visc_n, vehicle.wheel_radius, vehicle.wheel_inertia)}
+
+    def parameters(self, vehicle, normal_force):
+        """Gains packed as a float array, then the law's constant factors computed from
+        the packed values (:func:`asmc_derived`)."""
+        p = super().parameters(vehicle, normal_force)
+        derived = asmc_derived(p[6], p[7], p[9], p[10])  # float64 scalars: the step's arithmetic
+        for slot, name in zip((INVERSE_MASS, ADHESION_GAIN, VISCOUS_GAIN, COMMAND_GAIN),
+                              ("inverse_nominal_mass", "adhesion_torque_gain", "viscous_gain",
+                               "command_gain")):
+            p[slot] = derived[name]
+        return p
 
     def design_normal_force(self, normal_force):
         """N_n: the nominal normal force (default the scenario's initial one) [N]."""

@@ -41,9 +41,9 @@ from railslip.vehicle.plant import vehicle_plant_step
 # The generated dispatchers; None until compiled (see railslip.dispatch).
 adhesion_step = adhesion_steady = adhesion_limit = controller_step = None
 
-KERNELS = ("_segment_v", "run_vehicle", "_one_vehicle", "vehicle_batch_serial")
+KERNELS = ("run_vehicle", "_one_vehicle", "vehicle_batch_serial")
 """Functions compiled as single-threaded kernels."""
-NRT_FREE_KERNELS = ("valve_channel", "_vehicle_loop")
+NRT_FREE_KERNELS = ("_segment_v", "valve_channel", "_vehicle_loop")
 """Functions compiled without reference counting (:func:`railslip._numba.nrt_free_kernel`)."""
 NRT_FREE_DISPATCH = True
 """The generated per-step dispatchers (called, not inlined, here) are compiled without
@@ -280,10 +280,13 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     max_delay = 0
     for i in range(n):
         max_delay = max(max_delay, int(axle_p[i, X_DELAY]))
-    # the deposit's cells, as _vehicle_loop counts them
+    # energy per metre of rail each axle has left on each cell (models conditioned by
+    # the track only); _vehicle_loop takes the number of cells from this array
     conditioning = run_p[R_CONDITIONING] > 0.0
     n_cells = int(veh_p[V_SPEED0] * run_p[R_TMAX] / run_p[R_CELL]) + 2 if conditioning else 0
-    return _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p, ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics,
+    return _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
+                         wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p,
+                         ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics,
                          np.zeros((33, n)), np.zeros((4, n), dtype=np.int64),
                          np.zeros((7, n), dtype=np.bool_), np.zeros((n, max_delay + 1)),
                          np.zeros((n, 1)), np.zeros((n, CONTROLLER_STATE_SLOTS)), np.zeros(1),
@@ -321,15 +324,11 @@ def _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
     nominal = fwork[2]
     inertia = fwork[3]
     viscous = fwork[4]
-    max_delay = 0
     for i in range(n):
         radius[i] = axle_p[i, X_RADIUS]
         nominal[i] = axle_p[i, X_NOMINAL]
         inertia[i] = axle_p[i, X_INERTIA]
         w[i] = v / radius[i]
-        d = int(axle_p[i, X_DELAY])
-        if d > max_delay:
-            max_delay = d
     ke0 = 0.5 * mass0 * v * v
     for i in range(n):
         ke0 += 0.5 * inertia[i] * w[i] * w[i]
@@ -389,7 +388,7 @@ def _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
         max_torque[i] = axle_p[i, X_TMAX]
     # energy per metre of rail each axle has left on each cell (models conditioned by
     # the track only): axle i sees what axles 0..i-1 left where it is
-    n_cells = int(v * t_max / cell) + 2 if conditioning else 0
+    n_cells = deposit.shape[1]  # int(v t_max / cell) + 2 cells (run_vehicle), or none
     for q in range(N_AXLE_METRICS):
         for i in range(n):
             axle_metrics[i, q] = 0.0

@@ -18,10 +18,10 @@ axle the result is the quarter model's step to rounding.
 """
 import numpy as np
 
-from railslip._numba import kernel
+from railslip._numba import kernel, nrt_free_kernel
 
 
-@kernel
+@nrt_free_kernel
 def vehicle_plant_step(speed, wheel_speed, mass, inertia, radius, viscous, normal_force,
                        mu_star, dmu_dsigma, random_force, running_force, brake_torque,
                        disturbance, dt, locked, wheel_new, delta_sigma, adhesion_force):
