@@ -46,3 +46,11 @@ def check_number(name, value, low=None, high=None, low_open=False, high_open=Fal
             raise ValueError(f"{name}: not a number (NaN); must be a finite number{text}")
         raise ValueError(f"{name}: must be a finite number{text}, got {value!r}")
     return float(value)
+
+
+def check_choice(name, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise
+    ``ValueError("<name>: must be one of [...], got <value>")``."""
+    if value not in choices:
+        raise ValueError(f"{name}: must be one of {list(choices)}, got {value!r}")
+    return value

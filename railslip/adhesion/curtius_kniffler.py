@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._numba import kernel
-from ..validation import check_number
+from ..validation import check_choice, check_number
 
 LAW_NONE, LAW_CURTIUS_KNIFFLER = 0, 1
 """Codes of the friction-level laws in the vehicle engine's packed arrays."""
@@ -81,9 +81,7 @@ class SpeedLaw:
     KINDS = ("none", "curtius_kniffler")
 
     def __post_init__(self):
-        if self.kind not in self.KINDS:
-            raise ValueError(f"track.speed_law: must be one of {list(self.KINDS)}, got "
-                             f"{self.kind!r}")
+        check_choice("track.speed_law", self.kind, self.KINDS)
         if self.mode not in ("relative", "absolute"):
             raise ValueError(f"track.speed_law_mode: must be 'relative' or 'absolute', got "
                              f"{self.mode!r}")

@@ -27,6 +27,7 @@ import numpy as np
 
 from .._numba import kernel, nrt_free_kernel, step_kernel
 from ..slip import MIN_SPEED
+from ..validation import check_choice
 from .base import AdhesionModel, register
 
 MAX_SPEEDS = 8
@@ -167,9 +168,7 @@ class TabulatedModel(AdhesionModel):
     fit = None
 
     def __post_init__(self):
-        if self.abscissa not in ABSCISSAE:
-            raise ValueError(f"abscissa: must be one of {list(ABSCISSAE)}, got "
-                             f"{self.abscissa!r}")
+        check_choice("abscissa", self.abscissa, ABSCISSAE)
         if not isinstance(self.path, str):
             raise ValueError(f"path: must be a file name, got {self.path!r}")
         slip = _as_curves(self.slip, "slip")

@@ -30,7 +30,7 @@ from ..adhesion.curtius_kniffler import SpeedLaw
 from ..scenario import Scenario
 from ..pneumatic import PneumaticBrake
 from ..units import GRAVITY
-from ..validation import check_number
+from ..validation import check_choice, check_number
 from .layouts import ACTUATOR_KINDS, DUMP_FAULTS, ESTIMATOR_KINDS, SENSOR_FAULTS
 
 
@@ -60,12 +60,8 @@ class AxleFaults:
     speed_sensor_end: float = 0.0
 
     def __post_init__(self):
-        if self.dump_valve not in DUMP_FAULTS:
-            raise ValueError(f"faults.dump_valve: must be one of {list(DUMP_FAULTS)}, got "
-                             f"{self.dump_valve!r}")
-        if self.speed_sensor not in SENSOR_FAULTS:
-            raise ValueError(f"faults.speed_sensor: must be one of {list(SENSOR_FAULTS)}, got "
-                             f"{self.speed_sensor!r}")
+        check_choice("faults.dump_valve", self.dump_valve, DUMP_FAULTS)
+        check_choice("faults.speed_sensor", self.speed_sensor, SENSOR_FAULTS)
         check_number("faults.dump_valve_time", self.dump_valve_time, 0.0, 1e5)
         check_number("faults.speed_sensor_start", self.speed_sensor_start, 0.0, 1e5)
         check_number("faults.speed_sensor_end", self.speed_sensor_end, self.speed_sensor_start,
@@ -141,9 +137,8 @@ class Axle:
 
     def __post_init__(self):
         check_number("offset", self.offset, 0.0, 1000.0)
-        if self.actuator_kind is not None and self.actuator_kind not in ACTUATOR_KINDS:
-            raise ValueError(f"actuator: must be one of {list(ACTUATOR_KINDS)}, got "
-                             f"{self.actuator_kind!r}")
+        if self.actuator_kind is not None:
+            check_choice("actuator", self.actuator_kind, ACTUATOR_KINDS)
         for name, high in (("wheel_radius", 5.0), ("nominal_radius", 5.0),
                            ("wheel_inertia", 1e4), ("static_load", 1e7)):
             value = getattr(self, name)
@@ -202,9 +197,7 @@ class RailVehicle:
 
     def __post_init__(self):
         check_number("vehicle.mass", self.mass, 0.0, 1e7, low_open=True)
-        if self.actuator not in ACTUATOR_KINDS:
-            raise ValueError(f"vehicle.actuator: must be one of {list(ACTUATOR_KINDS)}, got "
-                             f"{self.actuator!r}")
+        check_choice("vehicle.actuator", self.actuator, ACTUATOR_KINDS)
         check_number("vehicle.running_resistance", self.running_resistance, 0.0, 1e4)
         check_number("vehicle.pitch_height", self.pitch_height, 0.0, 5.0)
         axles = tuple(self.axles)
@@ -373,9 +366,7 @@ class Estimator:
     accelerometer_noise: float = 0.0
 
     def __post_init__(self):
-        if self.kind not in ESTIMATOR_KINDS:
-            raise ValueError(f"estimator.kind: must be one of {list(ESTIMATOR_KINDS)}, got "
-                             f"{self.kind!r}")
+        check_choice("estimator.kind", self.kind, ESTIMATOR_KINDS)
         check_number("estimator.deceleration_limit", self.deceleration_limit, 0.0, 20.0,
                      low_open=True)
         check_number("estimator.acceleration_limit", self.acceleration_limit, 0.0, 20.0)
