@@ -110,3 +110,16 @@ def test_a_kernel_first_reached_from_an_nrt_free_loop_keeps_the_runtime():
 
     assert nrt_free_kernel(loop)(4) == 6.0
     assert scratch.targetoptions.get("_nrt") is True
+
+
+def test_the_vehicle_work_blocks_have_a_row_per_vector():
+    """run_vehicle allocates N_FWORK / N_IWORK / N_BWORK rows; _vehicle_loop names rows
+    0..N-1 of each, every row once (numba checks no bounds: a row too many would write
+    past the block)."""
+    import inspect
+
+    source = inspect.getsource(vehicle_engine._vehicle_loop)
+    for block, size in (("fwork", vehicle_engine.N_FWORK), ("iwork", vehicle_engine.N_IWORK),
+                        ("bwork", vehicle_engine.N_BWORK)):
+        rows = [int(r) for r in re.findall(block + r"\[(\d+)\]", source)]
+        assert sorted(rows) == list(range(size)), block

@@ -100,9 +100,9 @@ def asmc_derived(mass_n, viscous_n, radius, inertia):
     """The law's constant factors, packed with the gains so that the step does not
     recompute them (the same expressions as written in (45), so the same numbers).
 
-    :meth:`ASMController.parameters` evaluates them on the packed float64 values
-    ``p[6]``, ``p[7]``, ``p[9]``, ``p[10]``, as the step did, whatever types the
-    fields had and whatever a subclass's ``parameter_values`` changed.
+    :meth:`ASMController.parameters` evaluates them once, on the float64 values it
+    packs (``p[6]``, ``p[7]``, ``p[9]``, ``p[10]``), as the step did, whatever types
+    the fields had and whatever a subclass's ``parameter_values`` changed.
     """
     return {"inverse_nominal_mass": 1.0 / mass_n,
             "adhesion_torque_gain": 1.0 / (radius * mass_n) + radius / inertia,
@@ -206,19 +206,16 @@ class ASMController(Controller):
                 "theta_viscous_min": -visc_n,
                 "theta_viscous_max": self.viscous_range * max(visc_n, 1e-12),
                 "integral_limit": self.integral_limit,
-                "adaptation_window": self.adaptation_window,
-                **asmc_derived(mass_n, visc_n, vehicle.wheel_radius, vehicle.wheel_inertia)}
+                "adaptation_window": self.adaptation_window}
 
     def parameters(self, vehicle, normal_force):
-        """Gains packed as a float array, then the law's constant factors computed from
-        the packed values (:func:`asmc_derived`)."""
-        p = super().parameters(vehicle, normal_force)
-        derived = asmc_derived(p[6], p[7], p[9], p[10])  # float64 scalars: the step's arithmetic
-        for slot, name in zip((INVERSE_MASS, ADHESION_GAIN, VISCOUS_GAIN, COMMAND_GAIN),
-                              ("inverse_nominal_mass", "adhesion_torque_gain", "viscous_gain",
-                               "command_gain")):
-            p[slot] = derived[name]
-        return p
+        """Gains packed as a float array, with the law's constant factors
+        (:func:`asmc_derived`) computed from the values as packed."""
+        values = self.parameter_values(vehicle, normal_force)
+        # as float64, the step's arithmetic, whatever types the fields had
+        values.update(asmc_derived(*(float(values[n]) for n in (
+            "nominal_mass", "nominal_viscous", "wheel_radius", "wheel_inertia"))))
+        return type(self).parameter_layout.pack(values)
 
     def design_normal_force(self, normal_force):
         """N_n: the nominal normal force (default the scenario's initial one) [N]."""

@@ -45,6 +45,9 @@ KERNELS = ("run_vehicle", "_one_vehicle", "vehicle_batch_serial")
 """Functions compiled as single-threaded kernels."""
 NRT_FREE_KERNELS = ("_segment_v", "valve_channel", "_vehicle_loop")
 """Functions compiled without reference counting (:func:`railslip._numba.nrt_free_kernel`)."""
+N_FWORK, N_IWORK, N_BWORK = 33, 4, 7
+"""Rows of the float, int64 and bool work blocks that run_vehicle allocates; each row is
+one per-axle vector of _vehicle_loop (named there, ``z = fwork[5]``, ...)."""
 NRT_FREE_DISPATCH = True
 """The generated per-step dispatchers (called, not inlined, here) are compiled without
 reference counting too (railslip.dispatch)."""
@@ -287,8 +290,8 @@ def run_vehicle(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise, w
     return _vehicle_loop(run_p, veh_p, axle_p, track, schedule, adh_kind, adh_p, noise,
                          wheel_noise, speed_noise, accel_noise, est_p, ctrl_kind, ctrl_p,
                          ctrl_adh_kind, ctrl_adh_p, record, metrics, axle_metrics,
-                         np.zeros((33, n)), np.zeros((4, n), dtype=np.int64),
-                         np.zeros((7, n), dtype=np.bool_), np.zeros((n, max_delay + 1)),
+                         np.zeros((N_FWORK, n)), np.zeros((N_IWORK, n), dtype=np.int64),
+                         np.zeros((N_BWORK, n), dtype=np.bool_), np.zeros((n, max_delay + 1)),
                          np.zeros((n, 1)), np.zeros((n, CONTROLLER_STATE_SLOTS)), np.zeros(1),
                          np.zeros((n, 3)), np.zeros((n, n_cells)))
 
